@@ -1,0 +1,1 @@
+"""Koraidon digital twin: MuJoCo model, sensors, closed loop, service process."""

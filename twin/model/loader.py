@@ -1,0 +1,106 @@
+"""Build a compiled model variant: rider present or not, rider mass, terrain.
+
+The MJCF in this folder is the single description of the robot; variants are
+edits of it through ``mujoco.MjSpec`` so that nothing is written twice.
+"""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import mujoco
+import numpy as np
+
+MODEL_DIR = Path(__file__).resolve().parent
+SCENE_XML = MODEL_DIR / "scene.xml"
+
+DEFAULT_RIDER_MASS_KG = 70.0
+RIDER_MASS_RANGE_KG = (30.0, 150.0)
+TERRAINS = ("flat", "cable_ramp")
+
+# Cable ramp of the paper's step-over test: 0.04 m high, 0.3 m deep, its front
+# edge 5 m ahead of the start pose (the front wheel starts at x = 1.05 m).
+CABLE_RAMP_HEIGHT_M = 0.04
+CABLE_RAMP_DEPTH_M = 0.30
+CABLE_RAMP_TOP_M = 0.10
+CABLE_RAMP_WIDTH_M = 3.0
+CABLE_RAMP_X_M = 5.0
+
+
+def _rider_geoms(spec: mujoco.MjSpec) -> list:
+    return [g for g in spec.geoms if g.name.startswith("rider_")]
+
+
+def _cable_ramp_vertices() -> list[float]:
+    """Trapezoidal prism across the path, centred on x = CABLE_RAMP_X_M."""
+    half_d, half_t, half_w = CABLE_RAMP_DEPTH_M / 2, CABLE_RAMP_TOP_M / 2, CABLE_RAMP_WIDTH_M / 2
+    h = CABLE_RAMP_HEIGHT_M
+    verts = []
+    for y in (-half_w, half_w):
+        verts += [-half_d, y, 0.0, half_d, y, 0.0, half_t, y, h, -half_t, y, h]
+    return verts
+
+
+def load_spec(
+    rider: bool = True,
+    rider_mass_kg: float = DEFAULT_RIDER_MASS_KG,
+    terrain: str = "flat",
+) -> mujoco.MjSpec:
+    """Return an editable spec of the scene for the requested variant.
+
+    Raises:
+        ValueError: on an unknown terrain or a rider mass outside RIDER_MASS_RANGE_KG.
+    """
+    if terrain not in TERRAINS:
+        raise ValueError(f"terrain must be one of {TERRAINS}, got {terrain!r}")
+    if not (math.isfinite(rider_mass_kg) and RIDER_MASS_RANGE_KG[0] <= rider_mass_kg <= RIDER_MASS_RANGE_KG[1]):
+        raise ValueError(f"rider_mass_kg must be in {RIDER_MASS_RANGE_KG} kg, got {rider_mass_kg!r}")
+    spec = mujoco.MjSpec.from_file(str(SCENE_XML))
+    if rider:
+        geoms = _rider_geoms(spec)
+        scale = rider_mass_kg / sum(g.mass for g in geoms)
+        for g in geoms:
+            g.mass = g.mass * scale
+    else:
+        lean_qadr = _rider_lean_index(spec)
+        spec.delete(spec.sensor("rider_lean_pos"))
+        spec.delete(spec.actuator("rider_lean"))
+        spec.delete(spec.body("rider"))
+        for key in spec.keys:
+            qpos = list(key.qpos)
+            ctrl = list(key.ctrl)
+            key.qpos = qpos[:lean_qadr] + qpos[lean_qadr + 1:]
+            key.ctrl = ctrl[:-1]  # rider_lean is the last actuator
+    if terrain == "cable_ramp":
+        spec.add_mesh(name="cable_ramp", uservert=_cable_ramp_vertices())
+        spec.worldbody.add_geom(
+            name="cable_ramp",
+            type=mujoco.mjtGeom.mjGEOM_MESH,
+            meshname="cable_ramp",
+            pos=[CABLE_RAMP_X_M, 0.0, 0.0],
+            contype=1,
+            conaffinity=2,
+            rgba=[0.9, 0.8, 0.1, 1.0],
+        )
+    return spec
+
+
+def _rider_lean_index(spec: mujoco.MjSpec) -> int:
+    """qpos address of rider_lean in the full model (it is the last joint)."""
+    model = spec.compile()
+    return int(model.joint("rider_lean").qposadr[0])
+
+
+def load_model(
+    rider: bool = True,
+    rider_mass_kg: float = DEFAULT_RIDER_MASS_KG,
+    terrain: str = "flat",
+) -> mujoco.MjModel:
+    """Compile the scene variant. See load_spec for the arguments."""
+    return load_spec(rider=rider, rider_mass_kg=rider_mass_kg, terrain=terrain).compile()
+
+
+def keyframe_qpos(model: mujoco.MjModel, name: str) -> np.ndarray:
+    """qpos of a named keyframe (home, standing_minus, riding)."""
+    return model.keyframe(name).qpos.copy()
