@@ -1,1 +1,5 @@
-"""Koraidon digital twin: MuJoCo model, sensors, closed loop, service process."""
+"""Koraidon digital twin: MuJoCo model, sensor layer, closed loop, service process."""
+
+from twin.twin import Twin
+
+__all__ = ["Twin"]

@@ -1,0 +1,182 @@
+"""Typed configuration of the controller, with units. One place for every constant.
+
+Paper constants are the defaults (cited); our own choices say why. Robot
+geometry is *not* defaulted here: it comes from the robot (for the twin,
+``twin.model.table1`` computes it from the compiled model).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+
+LIMBS = ("LF", "RF", "LH", "RH")
+FORELIMBS = ("LF", "RF")
+HINDLIMBS = ("LH", "RH")
+
+
+@dataclasses.dataclass(frozen=True)
+class PlanarChain:
+    """A sagittal limb: link vectors (x forward, z up) in the zero pose, joint limits.
+
+    Attributes:
+        links_m: vector from each joint to the next (the last one to P_a), metres.
+        lower_rad, upper_rad: joint limits, rad.
+    """
+
+    links_m: tuple
+    lower_rad: tuple
+    upper_rad: tuple
+
+
+@dataclasses.dataclass(frozen=True)
+class RobotGeometry:
+    """What the controller must know of the robot (paper Table I and the limbs).
+
+    Attributes:
+        m_kg: total mass m. h_m: CoG height h. l_eq_m: E2PMD-LIP length.
+        omega_rps: E2PMD-LIP natural frequency omega.
+        l_m, l_f_m: wheelbase L and front-contact-to-CoG L_f.
+        r_r_m: rear wheel radius R_r.
+        l_h_m: shoulder / hip height above the ground per limb (l_h_j).
+        l_w_m: lateral offset of the shoulders / hips (l_w).
+        forelimb, hindlimb: the sagittal chains.
+        outrigger_rad: roll at which the outriggers touch.
+    """
+
+    m_kg: float
+    h_m: float
+    l_eq_m: float
+    omega_rps: float
+    l_m: float
+    l_f_m: float
+    r_r_m: float
+    l_h_m: dict
+    l_w_m: float
+    forelimb: PlanarChain
+    hindlimb: PlanarChain
+    outrigger_rad: float = 0.088
+
+
+@dataclasses.dataclass(frozen=True)
+class GaitConfig:
+    """CPG and gait selection, paper Sec. III-A and Table II."""
+
+    pi_over_w_traj_per_m: float = 3.5  # paper: pi / w_traj set to 3.5
+    eps_v_mps: float = 0.05  # Table II stop threshold epsilon_v
+    v_th_mps: float = 1.5  # Table II trot / gallop threshold v_th
+    # Hysteresis half-band around each threshold, so that a V_ox dwelling at a
+    # threshold with sensor noise (~0.01 m/s here) cannot make the gait chatter.
+    hysteresis_mps: float = 0.04
+    k_theta_per_s: float = -0.5  # paper: K_theta = -0.5
+    limb_rate_hz: float = 200.0
+
+
+@dataclasses.dataclass(frozen=True)
+class TrajectoryConfig:
+    """Toe trajectories (paper Sec. III-B); the paper's figure is missing, these are ours."""
+
+    w_traj_fore_m: float = 0.30  # stride of the forelimbs in stance
+    w_traj_hind_m: float = 0.40  # hindlimbs step longer (paper: w_traj larger for the hind limbs)
+    x_center_fore_m: float = 0.08  # stride centre ahead of the shoulder
+    x_center_hind_m: float = 0.0
+    swing_height_fore_m: float = 0.10
+    swing_height_hind_m: float = 0.12
+    # Hind swing rises early (heel-first walkers, paper refs toe_traj1/2): the
+    # swing time is warped so that the sine's peak comes at this fraction.
+    hind_swing_peak_fraction: float = 0.3
+    duty_factor: float = 0.5  # fraction of the cycle in stance
+    l_clr_m: float = -0.05  # paper: l_clr = -0.05 m (sole 0.05 m above the ground)
+    sole_pitch_touchdown_rad: float = 0.30  # toe-down before contact: toe-first forelimbs
+    sole_pitch_liftoff_rad: float = -0.25  # heel-up at lift-off
+    support_depth_extra_m: float = 0.07  # support posture: feet pressed to the ground
+
+
+@dataclasses.dataclass(frozen=True)
+class NeckConfig:
+    """Neck motion, paper Sec. III-C; yaw is our expressive choice."""
+
+    g_neck_rad: float = 0.035  # paper: G_neck = 0.035 rad
+    yaw_gain_s: float = 0.35  # neck yaw per yaw rate: the head looks into the turn
+    yaw_limit_rad: float = 0.4
+
+
+@dataclasses.dataclass(frozen=True)
+class ForeAftConfig:
+    """Fore-aft perturbation, paper Sec. III-D (Winter's AP ground reaction force)."""
+
+    accel_amplitude_mps2: float = 0.25  # peak per-limb acceleration command
+    enabled: bool = True
+
+
+@dataclasses.dataclass(frozen=True)
+class BalanceConfig:
+    """Gains of the two balance laws (paper Sec. IV); poles are our choice."""
+
+    standstill_dcm_pole: float = -3.0  # DCM pole omega - K_xi/omega, so K_xi = omega (omega - pole)
+    lambda1: float = -4.0  # locomotion poles lambda1, lambda2 (lambda3 = -omega)
+    lambda2: float = -5.0
+    k_dob_per_s: float = 5.0  # K_DOB of Eq. (V_by_DOB)
+    k_vef_per_s: float = 1.0  # K_VEF: pull of the desired state back to the regulated one
+    v_limb_max_mps: float = 2.2  # paper: V_ox_limb = 2.2 m/s
+    pole_zero_margin: float = 0.8  # speed never above this fraction of L_f omega
+    steer_rate_max_rps: float = 4.0
+    locomotion_steer_max_rad: float = 0.6
+    min_rolling_speed_mps: float = 0.15  # |R_r omega_r cos delta_r| floor in the steering law
+    wheel_accel_filter_hz: float = 20.0  # low-pass for omega_r dot
+
+
+@dataclasses.dataclass(frozen=True)
+class DriveConfig:
+    """Rider and remote inputs (paper Sec. II)."""
+
+    tau_drive_max_nm: float = 200.0  # rear motor limit
+    tau_rider_max_nm: float = 60.0  # full grip-bar pull
+    tau_brake_max_nm: float = 90.0  # full push
+    front_steer_max_rad: float = 0.3  # front wheel range
+    front_steer_gain_rad: float = 0.3  # delta_f per unit steering torque
+    speed_limit_gain_nm_per_mps: float = 400.0  # torque cut above the speed limit
+    remote_speed_max_mps: float = 1.5  # remote throttle 1.0 = this speed
+    remote_speed_gain_nm_per_mps: float = 150.0
+    p1yd_max_m: float = 0.08
+
+
+@dataclasses.dataclass(frozen=True)
+class ModeConfig:
+    """The mode state machine (ours: the paper's Fig. 5 is missing)."""
+
+    throttle_start: float = 0.05  # throttle that starts the standstill -> locomotion transition
+    transition_steer_rate_rps: float = 3.0  # delta_r travel rate between +-pi/2 and the running range
+    locomotion_on_speed_mps: float = 0.35  # enter the locomotion law above this
+    locomotion_on_steer_rad: float = 0.35  # ... and with |delta_r| below this
+    locomotion_off_speed_mps: float = 0.25  # below this with no throttle: go back to standstill
+    stop_brake_gain_nm_per_mps: float = 120.0
+    standstill_steer_tolerance_rad: float = 0.03
+
+
+@dataclasses.dataclass(frozen=True)
+class ControlConfig:
+    """Everything the controller is configured with."""
+
+    gait: GaitConfig = GaitConfig()
+    trajectory: TrajectoryConfig = TrajectoryConfig()
+    neck: NeckConfig = NeckConfig()
+    fore_aft: ForeAftConfig = ForeAftConfig()
+    balance: BalanceConfig = BalanceConfig()
+    drive: DriveConfig = DriveConfig()
+    mode: ModeConfig = ModeConfig()
+    vef_enabled: bool = True
+    balance_rate_hz: float = 1000.0
+
+    def replace(self, **changes) -> "ControlConfig":
+        return dataclasses.replace(self, **changes)
+
+
+def speed_limit_mps(geometry: RobotGeometry, balance: BalanceConfig) -> float:
+    """min(2.2 m/s, margin x L_f omega): the speed the locomotion law may run at."""
+    return min(balance.v_limb_max_mps, balance.pole_zero_margin * geometry.l_f_m * geometry.omega_rps)
+
+
+def wrap_pi(angle_rad: float) -> float:
+    """Wrap to (-pi, pi]."""
+    return math.atan2(math.sin(angle_rad), math.cos(angle_rad))

@@ -1,0 +1,276 @@
+"""The whole controller of the paper's Fig. control_scheme, wired from the parts.
+
+Inputs are sensor values only (IMU, motor angles, rear wheel speed, grip-bar
+sensors, the wireless controller); outputs are actuator commands. Balance runs
+at every call (1 kHz in the twin); the limbs and neck at `gait.limb_rate_hz`.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+
+import numpy as np
+
+from control import clearance, fore_aft, inputs, locomotion, neck, standstill
+from control.config import FORELIMBS, LIMBS, ControlConfig, RobotGeometry, speed_limit_mps
+from control.cpg import Cpg
+from control.ik import LevenbergMarquardtIK
+from control.mode import HALF_PI, LOCOMOTION, STANDSTILL, SUPPORT, TRANSITION, ModeMachine
+from control.trajectory import in_stance, toe_target
+from control.vef import VirtualExternalForce, v_by_model_dot
+
+LIMB_JOINTS = {
+    "LF": ("lf_shoulder", "lf_elbow", "lf_foot"),
+    "RF": ("rf_shoulder", "rf_elbow", "rf_foot"),
+    "LH": ("lh_hip", "lh_knee"),
+    "RH": ("rh_hip", "rh_knee"),
+}
+
+
+@dataclasses.dataclass
+class Sensors:
+    """What the robot measures (paper Fig. mecha_des).
+
+    Attributes:
+        imu_quat_wxyz: body orientation from the IMU.
+        imu_gyro_rps: body angular velocity in the body frame, rad/s.
+        front_steer_rad, rear_steer_rad: steering motor angles delta_f, delta_r.
+        rear_wheel_rps: rear wheel rolling speed omega_r (+ rolls forward).
+        joint_pos_rad: limb and neck motor angles by joint name.
+        grip_steer: grip-bar steering torque (strain gauges), normalised [-1, 1], + to the left.
+        grip_pull: grip-bar position sensor, normalised [-1, 1], + pulled (drive), - pushed (brake).
+    """
+
+    imu_quat_wxyz: np.ndarray
+    imu_gyro_rps: np.ndarray
+    front_steer_rad: float
+    rear_steer_rad: float
+    rear_wheel_rps: float
+    joint_pos_rad: dict
+    grip_steer: float = 0.0
+    grip_pull: float = 0.0
+
+
+@dataclasses.dataclass
+class RemoteCommand:
+    """The wireless controller (riderless demos): P1yd in m, throttle and steer in [-1, 1]."""
+
+    p1yd_m: float = 0.0
+    throttle: float = 0.0
+    steer: float = 0.0
+    enabled: bool = False
+
+
+@dataclasses.dataclass
+class Commands:
+    front_steer_rad: float
+    rear_steer_rad: float
+    rear_wheel_torque_nm: float
+    joint_targets_rad: dict
+
+
+def roll_pitch_yaw(q_wxyz: np.ndarray) -> tuple[float, float, float]:
+    """ZYX Euler angles (roll about x, pitch about y, yaw about z) of a unit quaternion."""
+    w, x, y, z = q_wxyz
+    roll = math.atan2(2.0 * (w * x + y * z), 1.0 - 2.0 * (x * x + y * y))
+    pitch = math.asin(max(-1.0, min(1.0, 2.0 * (w * y - z * x))))
+    yaw = math.atan2(2.0 * (w * z + x * y), 1.0 - 2.0 * (y * y + z * z))
+    return roll, pitch, yaw
+
+
+def euler_rates(roll: float, pitch: float, gyro_body: np.ndarray) -> tuple[float, float]:
+    """Roll rate and yaw rate (rad/s) from body rates (ZYX Euler kinematics)."""
+    p, q, r = gyro_body
+    cp = max(math.cos(pitch), 1e-3)
+    roll_rate = p + (q * math.sin(roll) + r * math.cos(roll)) * math.tan(pitch)
+    yaw_rate = (q * math.sin(roll) + r * math.cos(roll)) / cp
+    return roll_rate, yaw_rate
+
+
+class Controller:
+    """The paper's controller. See control/README.md for the equation map."""
+
+    def __init__(self, geometry: RobotGeometry, config: ControlConfig = ControlConfig(), rider_present: bool = True):
+        self.geometry = geometry
+        self.config = config
+        self.rider_present = rider_present
+        self.k_xi = standstill.k_xi_for_dcm_pole(geometry.omega_rps, config.balance.standstill_dcm_pole)
+        self.torque_per_accel = standstill.lateral_torque_per_accel(geometry.m_kg, geometry.r_r_m, geometry.l_m, geometry.l_f_m)
+        self.v_limit_mps = speed_limit_mps(geometry, config.balance)
+        self.ik = {
+            j: LevenbergMarquardtIK(geometry.forelimb if j in FORELIMBS else geometry.hindlimb, track_pitch=j in FORELIMBS)
+            for j in LIMBS
+        }
+        self.reset()
+
+    # -- state ---------------------------------------------------------------------------
+    def reset(self, standstill_sign: float = 1.0, joint_pos_rad: dict | None = None) -> None:
+        c = self.config
+        self.modes = ModeMachine(c.mode, standstill_sign)
+        self.cpg = Cpg(c.gait)
+        self.vef = VirtualExternalForce(c.balance.k_dob_per_s, c.balance.k_vef_per_s)
+        self.rear_steer_target_rad = self.modes.standstill_sign * HALF_PI
+        self.prev_wheel_rps: float | None = None
+        self.wheel_accel_rps2 = 0.0
+        self.limb_clock_s = 0.0
+        self.support_blend = 0.0
+        self.q_limb = {}
+        for j in LIMBS:
+            lower, upper = self.ik[j].lower, self.ik[j].upper
+            if joint_pos_rad is not None:
+                q = np.array([joint_pos_rad[n] for n in LIMB_JOINTS[j]])
+            else:
+                q = 0.5 * (lower + upper)
+            self.q_limb[j] = np.clip(q, lower, upper)
+        self.neck_cmd = {"neck_yaw": 0.0, "neck_pitch": 0.0}
+        self.t = {}
+        self.tau_fore_aft_nm = 0.0
+
+    @property
+    def mode(self) -> str:
+        return self.modes.mode
+
+    # -- one control tick ------------------------------------------------------------------
+    def step(self, s: Sensors, remote: RemoteCommand, dt_s: float, support_requested: bool = False) -> Commands:
+        g, c = self.geometry, self.config
+        roll, pitch, _ = roll_pitch_yaw(np.asarray(s.imu_quat_wxyz, dtype=float))
+        roll_rate, yaw_rate = euler_rates(roll, pitch, np.asarray(s.imu_gyro_rps, dtype=float))
+        p1y, p1y_dot = standstill.p1y_from_roll(roll, roll_rate, g.l_eq_m)
+        delta_r, omega_r = s.rear_steer_rad, s.rear_wheel_rps
+        v_ox = g.r_r_m * omega_r * math.cos(delta_r)
+        v_ry = locomotion.v_ry(g.r_r_m, omega_r, delta_r)
+        v_by = locomotion.v_by(p1y_dot, v_ry, g.l_m, g.l_f_m)
+        self._filter_wheel_accel(omega_r, dt_s)
+
+        # Inputs: the rider's hands, or the wireless controller when riderless.
+        use_remote = (not self.rider_present) and remote.enabled
+        if use_remote:
+            tau_demand = inputs.remote_drive_torque(remote.throttle, v_ox, c.drive)
+            wants_motion = remote.throttle > c.mode.throttle_start
+            steer_in = remote.steer
+        elif self.rider_present:
+            tau_demand = inputs.rider_drive_torque(s.grip_pull, v_ox, c.drive)
+            wants_motion = s.grip_pull > c.mode.throttle_start
+            steer_in = s.grip_steer
+        else:
+            tau_demand, wants_motion, steer_in = 0.0, False, 0.0
+        p1yd = inputs.desired_p1y(self.rider_present, use_remote, remote.p1yd_m, c.drive)
+        delta_f = inputs.front_steer_from_grip(steer_in, c.drive)
+
+        prev_mode = self.mode
+        mode = self.modes.update(wants_motion, v_ox, delta_r, support_requested)
+        if mode == LOCOMOTION and prev_mode != LOCOMOTION:
+            self.vef.reset(v_by)
+            self.rear_steer_target_rad = delta_r
+
+        u = 0.0
+        v_byd = 0.0
+        if mode == LOCOMOTION:
+            v_ox_gain = min(max(v_ox, 0.0), self.v_limit_mps)
+            gains = locomotion.running_gains(g.omega_rps, v_ox_gain, g.l_m, g.l_f_m, c.balance.lambda1, c.balance.lambda2)
+            if c.vef_enabled:
+                model_dot = v_by_model_dot(g.omega_rps, p1y, p1yd, v_ox, g.l_m, v_ry)
+                v_byd = self.vef.step(v_by, model_dot, dt_s)
+            u = locomotion.running_input(gains, p1y, p1yd, v_by, v_byd, v_ry)
+            rate = locomotion.steering_rate(
+                u, g.r_r_m, omega_r, self.wheel_accel_rps2, delta_r,
+                c.balance.min_rolling_speed_mps, c.balance.steer_rate_max_rps,
+            )
+            lim = c.balance.locomotion_steer_max_rad
+            self.rear_steer_target_rad = max(-lim, min(lim, self.rear_steer_target_rad + rate * dt_s))
+            self.tau_fore_aft_nm = (
+                fore_aft.perturbation_torque(self.cpg.theta_rad, c.fore_aft.accel_amplitude_mps2, g.m_kg, g.r_r_m, c.trajectory.duty_factor)
+                if c.fore_aft.enabled and self.cpg.gait != "stop"
+                else 0.0
+            )
+            tau = inputs.speed_limited(tau_demand + self.tau_fore_aft_nm, v_ox, self.v_limit_mps, c.drive)
+        else:
+            self.tau_fore_aft_nm = 0.0
+            u = standstill.dcm_input(p1y, p1y_dot, p1yd, self.k_xi, g.omega_rps)
+            tau_lateral = self.torque_per_accel * u
+            if mode == TRANSITION and self.modes.direction == "start":
+                tau_forward = tau_demand
+            elif mode == TRANSITION:
+                tau_forward = -c.mode.stop_brake_gain_nm_per_mps * v_ox
+            else:
+                tau_forward = 0.0
+            self.rear_steer_target_rad = self.modes.steer_target(
+                self.rear_steer_target_rad, dt_s, 0.8 * c.mode.locomotion_on_steer_rad
+            )
+            # Project the wanted lateral and forward torques on the wheel's heading;
+            # at delta_r = +-pi/2 this is Eq. (tau_drive) exactly.
+            tau = tau_lateral * math.sin(delta_r) + tau_forward * math.cos(delta_r)
+            tau = max(-c.drive.tau_drive_max_nm, min(c.drive.tau_drive_max_nm, tau))
+
+        self._limbs(dt_s, v_ox, roll, yaw_rate, mode == SUPPORT)
+
+        targets = {name: float(q) for j in LIMBS for name, q in zip(LIMB_JOINTS[j], self.q_limb[j])}
+        targets.update(self.neck_cmd)
+        self.t = {
+            "roll_rad": roll, "roll_rate_rps": roll_rate, "yaw_rate_rps": yaw_rate,
+            "p1y_m": p1y, "p1y_dot_mps": p1y_dot, "p1yd_m": p1yd, "v_ox_mps": v_ox,
+            "v_ry_mps": v_ry, "v_by_mps": v_by, "v_byd_mps": v_byd, "u_mps2": u,
+            "tau_drive_nm": tau, "tau_fore_aft_nm": self.tau_fore_aft_nm,
+            "delta_f_cmd_rad": delta_f, "delta_r_cmd_rad": self.rear_steer_target_rad,
+        }
+        return Commands(delta_f, self.rear_steer_target_rad, tau, targets)
+
+    # -- parts ----------------------------------------------------------------------------
+    def _filter_wheel_accel(self, omega_r: float, dt_s: float) -> None:
+        if self.prev_wheel_rps is not None and dt_s > 0:
+            raw = (omega_r - self.prev_wheel_rps) / dt_s
+            alpha = 1.0 - math.exp(-2.0 * math.pi * self.config.balance.wheel_accel_filter_hz * dt_s)
+            self.wheel_accel_rps2 += alpha * (raw - self.wheel_accel_rps2)
+        self.prev_wheel_rps = omega_r
+
+    def _limbs(self, dt_s: float, v_ox: float, roll: float, yaw_rate: float, support: bool) -> None:
+        """CPG, gait, toe trajectories and IK at the limb rate."""
+        c, g = self.config, self.geometry
+        self.limb_clock_s += dt_s
+        period = 1.0 / c.gait.limb_rate_hz
+        if self.limb_clock_s + 1e-12 < period:
+            return
+        h = self.limb_clock_s
+        self.limb_clock_s = 0.0
+        self.cpg.step(v_ox, h)
+        tau_support = 0.5  # s, blend time into and out of the support posture
+        self.support_blend += ((1.0 if support else 0.0) - self.support_blend) * min(1.0, h / tau_support)
+        tc = c.trajectory
+        for j in LIMBS:
+            fore = j in FORELIMBS
+            depth = clearance.ground_clearance_depth(j, g.l_h_m[j], g.l_w_m, roll, tc.l_clr_m)
+            target = toe_target(self.cpg.theta_rad[j], depth, fore, tc)
+            # When the limb phases stand still (stop gait converged) the feet come down.
+            moving = min(1.0, abs(self.cpg.phase_rate_rps[j]) / 0.5)
+            z = -depth + (target.z_m + depth) * moving
+            x, pitch = target.x_m, target.pitch_rad * moving
+            if self.support_blend > 1e-3:
+                xs = tc.x_center_fore_m if fore else tc.x_center_hind_m
+                zs = -(depth + tc.support_depth_extra_m)
+                b = self.support_blend
+                x, z, pitch = (1 - b) * x + b * xs, (1 - b) * z + b * zs, (1 - b) * pitch
+            self.q_limb[j] = self.ik[j].solve(self.q_limb[j], (x, z), pitch, iterations=2)
+        self.neck_cmd = {
+            "neck_yaw": neck.neck_yaw(yaw_rate, c.neck.yaw_gain_s, c.neck.yaw_limit_rad),
+            "neck_pitch": neck.neck_pitch(self.cpg.theta_cpg_rad, c.neck.g_neck_rad),
+        }
+
+    def telemetry(self) -> dict:
+        """The controller's internal values for the state dict (all floats, SI units)."""
+        out = dict(self.t)
+        out.update(
+            mode=self.mode,
+            gait=self.cpg.gait,
+            theta_cpg_rad=self.cpg.theta_cpg_rad,
+            limbs={
+                j: {
+                    "phase_rad": self.cpg.theta_rad[j],
+                    "phase_d_rad": self.cpg.theta_d_rad[j],
+                    "stance": bool(in_stance(self.cpg.theta_rad[j], self.config.trajectory.duty_factor)),
+                }
+                for j in LIMBS
+            },
+            neck=dict(yaw_rad=self.neck_cmd["neck_yaw"], pitch_rad=self.neck_cmd["neck_pitch"]),
+        )
+        return out

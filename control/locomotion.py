@@ -1,0 +1,82 @@
+"""Locomotion balance by rear-wheel steering (paper Sec. IV-B).
+
+State x = [P1y, V_by, V_ry] of Eq. (state_eq_run), input V_ry_dot; gains of
+Eq. (K_P) place the closed-loop poles at lambda1, lambda2 and -omega.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+
+import numpy as np
+
+
+def running_state_matrices(omega_rps: float, v_ox_mps: float, l_m: float, l_f_m: float) -> tuple[np.ndarray, np.ndarray]:
+    """A, B of Eq. (state_eq_run)."""
+    a = np.array(
+        [
+            [0.0, 1.0, -l_f_m / l_m],
+            [omega_rps**2, 0.0, v_ox_mps / l_m],
+            [0.0, 0.0, 0.0],
+        ]
+    )
+    return a, np.array([[0.0], [0.0], [1.0]])
+
+
+def v_ry(r_r_m: float, omega_r_rps: float, delta_r_rad: float) -> float:
+    """V_ry = R_r omega_r sin(delta_r), m/s. Paper Eq. (V_ry)."""
+    return r_r_m * omega_r_rps * math.sin(delta_r_rad)
+
+
+def v_by(p1y_dot_mps: float, v_ry_mps: float, l_m: float, l_f_m: float) -> float:
+    """V_by = P1y_dot + (L_f/L) V_ry, m/s. Paper Eq. (V_by)."""
+    return p1y_dot_mps + (l_f_m / l_m) * v_ry_mps
+
+
+@dataclasses.dataclass(frozen=True)
+class RunningGains:
+    k_p: float
+    k_v: float
+    k_ry: float
+
+
+def running_gains(omega_rps: float, v_ox_mps: float, l_m: float, l_f_m: float, lambda1: float, lambda2: float) -> RunningGains:
+    """K_P, K_V = K_P/omega, K_ry = lambda1 + lambda2 - omega. Paper Eq. (K_P).
+
+    Raises:
+        ValueError: at the pole-zero cancellation V_ox = L_f omega, where K_P is infinite.
+    """
+    den = l_f_m * omega_rps - v_ox_mps
+    if abs(den) < 1e-9:
+        raise ValueError("V_ox = L_f omega: Eq. (K_P) is singular (pole-zero cancellation)")
+    k_p = l_m * omega_rps * (omega_rps - lambda1) * (omega_rps - lambda2) / den
+    return RunningGains(k_p=k_p, k_v=k_p / omega_rps, k_ry=lambda1 + lambda2 - omega_rps)
+
+
+def running_input(gains: RunningGains, p1y_m: float, p1yd_m: float, v_by_mps: float, v_byd_mps: float, v_ry_mps: float) -> float:
+    """u = V_ry_dot = K_P (P1y - P1yd) + K_V (V_by - V_byd) + K_ry V_ry, m/s^2. Paper Eq. (u_run)."""
+    return gains.k_p * (p1y_m - p1yd_m) + gains.k_v * (v_by_mps - v_byd_mps) + gains.k_ry * v_ry_mps
+
+
+def steering_rate(
+    u_mps2: float,
+    r_r_m: float,
+    omega_r_rps: float,
+    omega_r_dot_rps2: float,
+    delta_r_rad: float,
+    min_rolling_speed_mps: float,
+    rate_limit_rps: float,
+) -> float:
+    """delta_r_dot = (u - R_r omega_r_dot sin delta_r) / (R_r omega_r cos delta_r), rad/s.
+
+    Paper, the equation after V_ry_dot. Guarded: the rolling speed
+    R_r omega_r cos(delta_r) is kept at least `min_rolling_speed_mps` in
+    magnitude (sign kept), so neither omega_r -> 0 nor cos(delta_r) -> 0 divides
+    by zero; the result is clipped to the steering motor's rate limit.
+    """
+    rolling = r_r_m * omega_r_rps * math.cos(delta_r_rad)
+    if abs(rolling) < min_rolling_speed_mps:
+        rolling = math.copysign(min_rolling_speed_mps, rolling if rolling != 0.0 else 1.0)
+    rate = (u_mps2 - r_r_m * omega_r_dot_rps2 * math.sin(delta_r_rad)) / rolling
+    return max(-rate_limit_rps, min(rate_limit_rps, rate))

@@ -1,0 +1,82 @@
+"""The balance mode state machine (paper Sec. IV and Fig. control_mode; the figure is missing).
+
+    standstill --(motion requested)--> transition(start) --(V_ox and |delta_r| in range)--> locomotion
+    locomotion --(no drive, V_ox low)--> transition(stop) --(|delta_r| = pi/2)--> standstill
+    standstill <--(support requested / released)--> support
+
+- standstill: delta_r = +-pi/2, the DCM law of Eq. (u_DCM) through the drive torque.
+- transition: delta_r travels between +-pi/2 and the running range at a fixed
+  rate; the drive torque is the standstill law's lateral torque and the
+  forward drive torque projected on the wheel's heading (sin and cos of delta_r).
+- locomotion: delta_r from the steering-rate law of Eq. (u_run); the drive
+  torque is the rider's plus the fore-aft perturbation.
+- support: standstill balance with the limbs reaching the ground to help
+  mounting and dismounting; motion requests are ignored.
+
+The locomotion law is never active below `locomotion_on_speed_mps` or with
+the rear wheel far from straight: its steering-rate command divides by
+R_r omega_r cos(delta_r).
+"""
+
+from __future__ import annotations
+
+import math
+
+from control.config import ModeConfig
+
+STANDSTILL, TRANSITION, LOCOMOTION, SUPPORT = "standstill", "transition", "locomotion", "support"
+MODES = (STANDSTILL, TRANSITION, LOCOMOTION, SUPPORT)
+HALF_PI = 0.5 * math.pi
+
+
+class ModeMachine:
+    def __init__(self, config: ModeConfig, standstill_sign: float = 1.0) -> None:
+        self.config = config
+        self.mode = STANDSTILL
+        self.direction = "none"  # "start" | "stop" while in transition
+        self.standstill_sign = 1.0 if standstill_sign >= 0 else -1.0
+
+    def locomotion_law_allowed(self, v_ox_mps: float, delta_r_rad: float) -> bool:
+        """The guard of the locomotion law: rolling forward fast enough, rear wheel near straight."""
+        c = self.config
+        return v_ox_mps >= c.locomotion_on_speed_mps and abs(delta_r_rad) <= c.locomotion_on_steer_rad
+
+    def update(self, wants_motion: bool, v_ox_mps: float, delta_r_rad: float, support_requested: bool = False) -> str:
+        c = self.config
+        m = self.mode
+        if m == STANDSTILL:
+            if support_requested:
+                m = SUPPORT
+            elif wants_motion:
+                m, self.direction = TRANSITION, "start"
+        elif m == SUPPORT:
+            if not support_requested:
+                m = STANDSTILL
+        elif m == TRANSITION and self.direction == "start":
+            if self.locomotion_law_allowed(v_ox_mps, delta_r_rad):
+                m, self.direction = LOCOMOTION, "none"
+            elif not wants_motion and v_ox_mps < c.locomotion_off_speed_mps:
+                self.direction = "stop"
+        elif m == TRANSITION and self.direction == "stop":
+            if wants_motion:
+                self.direction = "start"
+            elif abs(delta_r_rad) >= HALF_PI - c.standstill_steer_tolerance_rad:
+                m, self.direction = STANDSTILL, "none"
+        elif m == LOCOMOTION:
+            if not wants_motion and v_ox_mps < c.locomotion_off_speed_mps:
+                m, self.direction = TRANSITION, "stop"
+                self.standstill_sign = 1.0 if delta_r_rad >= 0 else -1.0
+        self.mode = m
+        return m
+
+    def steer_target(self, current_target_rad: float, dt_s: float, running_floor_rad: float) -> float:
+        """delta_r target outside locomotion: hold +-pi/2, or travel at the transition rate."""
+        c = self.config
+        step = c.transition_steer_rate_rps * dt_s
+        if self.mode in (STANDSTILL, SUPPORT):
+            return self.standstill_sign * HALF_PI
+        if self.mode == TRANSITION and self.direction == "start":
+            goal = math.copysign(running_floor_rad, current_target_rad if current_target_rad != 0 else 1.0)
+        else:
+            goal = self.standstill_sign * HALF_PI
+        return current_target_rad + max(-step, min(step, goal - current_target_rad))

@@ -1,0 +1,58 @@
+"""Standstill balance: the E2PMD-LIP with DCM feedback (paper Sec. IV-A).
+
+Sign conventions (shared/notes/MODEL_NOTES.md): y is to the left; P1y is the
+lateral displacement of the E2PMD-LIP point mass from the support line,
+P1y = -l_eq sin(phi_b) for MuJoCo's roll phi_b about +x. u is the lateral
+acceleration of the support under the mass (+y).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+
+def p1y_from_roll(roll_rad: float, roll_rate_rps: float, l_eq_m: float) -> tuple[float, float]:
+    """(P1y, P1y_dot) of the E2PMD-LIP from the IMU's roll and roll rate, m and m/s."""
+    return -l_eq_m * math.sin(roll_rad), -l_eq_m * math.cos(roll_rad) * roll_rate_rps
+
+
+def standstill_state_matrices(omega_rps: float) -> tuple[np.ndarray, np.ndarray]:
+    """A, B of Eq. (state_eq): d/dt [P1y, P1y_dot] = A x + B u."""
+    return np.array([[0.0, 1.0], [omega_rps**2, 0.0]]), np.array([[0.0], [-1.0]])
+
+
+def k_xi_for_dcm_pole(omega_rps: float, dcm_pole: float) -> float:
+    """K_xi placing the DCM xi = P1y + P1y_dot/omega at pole omega - K_xi/omega."""
+    return omega_rps * (omega_rps - dcm_pole)
+
+
+def dcm_input(p1y_m: float, p1y_dot_mps: float, p1yd_m: float, k_xi: float, omega_rps: float, p1yd_dot_mps: float = 0.0) -> float:
+    """u = K_xi (P1y - P1yd) + (K_xi/omega)(P1y_dot - P1yd_dot), m/s^2. Paper Eq. (u_DCM)."""
+    return k_xi * (p1y_m - p1yd_m) + (k_xi / omega_rps) * (p1y_dot_mps - p1yd_dot_mps)
+
+
+def lateral_torque_per_accel(m_kg: float, r_r_m: float, l_m: float, l_f_m: float) -> float:
+    """N m of rear-wheel torque per m/s^2 of support acceleration u.
+
+    Paper Eq. (tau_drive) writes m h u = tau_drive, a roll moment. A wheel turns
+    torque into force through its radius, so we use the force m u that
+    accelerates the whole mass at u, applied at the rear contact; at standstill
+    the body turns about the front contact and the rear contact is L/L_f as
+    far from it as the support under the CoG, so it must move L/L_f as much:
+
+        tau = m u R_r (L / L_f).
+
+    In MuJoCo this gives the DCM pole designed (tests/test_twin_standstill.py).
+    """
+    return m_kg * r_r_m * l_m / l_f_m
+
+
+def standstill_drive_torque(u_mps2: float, delta_r_rad: float, torque_per_accel: float) -> float:
+    """tau_drive = (m R_r L / L_f) u sin(delta_r), N m. Paper Eq. (tau_drive) and the one after it.
+
+    sin(delta_r) = +-1 at delta_r = +-pi/2 sets the sign; a positive torque rolls
+    the wheel forward along its heading, i.e. toward +y at delta_r = +pi/2.
+    """
+    return torque_per_accel * u_mps2 * math.sin(delta_r_rad)

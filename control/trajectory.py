@@ -1,0 +1,86 @@
+"""Toe trajectories of the point of action P_a (paper Sec. III-B, Fig. toe_tra).
+
+Coordinates are sagittal, relative to the shoulder (forelimbs) or hip
+(hindlimbs): x forward, z up, metres. A cycle is one limb phase period of
+2 pi; phase 0 is touch-down. Stance covers the first `duty_factor` of the
+cycle: P_a moves backward over the stride w_traj at the ground clearance depth.
+Swing brings it forward on a sine-wave arc; interpolation points warp the
+swing's time (hind: peak early, the higher initial elevation of heel-first
+walkers) and shape the forelimb's sole pitch theta_yd for a toe-first contact.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+
+import numpy as np
+
+from control.config import TrajectoryConfig
+
+TWO_PI = 2.0 * math.pi
+
+
+@dataclasses.dataclass(frozen=True)
+class ToeTarget:
+    """Desired P_a position (x_m, z_m) relative to the limb root, sole pitch (rad), stance flag."""
+
+    x_m: float
+    z_m: float
+    pitch_rad: float
+    stance: bool
+
+
+def cycle_fraction(theta_rad: float) -> float:
+    """Phase to the fraction of the cycle in [0, 1)."""
+    return (theta_rad % TWO_PI) / TWO_PI
+
+
+def in_stance(theta_rad: float, duty_factor: float = 0.5) -> bool:
+    return cycle_fraction(theta_rad) < duty_factor
+
+
+def _hind_time_warp(sigma: float, peak_fraction: float) -> float:
+    """Interpolation points (0,0), (peak_fraction, 0.5), (1,1): piecewise-linear warp."""
+    return float(np.interp(sigma, [0.0, peak_fraction, 1.0], [0.0, 0.5, 1.0]))
+
+
+# Forelimb sole-pitch interpolation points over the swing (fraction, pitch / touchdown pitch).
+_FORE_PITCH_SIGMA = (0.0, 0.15, 0.6, 0.85, 1.0)
+
+
+def toe_target(theta_rad: float, depth_m: float, fore: bool, config: TrajectoryConfig) -> ToeTarget:
+    """Desired P_a for a limb at phase theta.
+
+    Args:
+        theta_rad: the limb's phase theta_j.
+        depth_m: distance from the limb root down to the stance line (l_gnd_j), > 0.
+        fore: forelimb (position + sole pitch) or hindlimb (position only).
+    """
+    c = config
+    w = c.w_traj_fore_m if fore else c.w_traj_hind_m
+    xc = c.x_center_fore_m if fore else c.x_center_hind_m
+    s = cycle_fraction(theta_rad)
+    beta = c.duty_factor
+    if s < beta:
+        sigma = s / beta
+        x = xc + w / 2.0 - w * sigma
+        pitch = c.sole_pitch_touchdown_rad * max(0.0, 1.0 - sigma / 0.15) if fore else 0.0
+        return ToeTarget(x, -depth_m, pitch, True)
+    sigma = (s - beta) / (1.0 - beta)
+    # Forward travel with zero velocity at both ends (a cycloid).
+    x = xc - w / 2.0 + w * (sigma - math.sin(TWO_PI * sigma) / TWO_PI)
+    if fore:
+        height = c.swing_height_fore_m * math.sin(math.pi * sigma)
+        pitch_points = (
+            0.0,
+            c.sole_pitch_liftoff_rad,
+            0.0,
+            c.sole_pitch_touchdown_rad,
+            c.sole_pitch_touchdown_rad,
+        )
+        pitch = float(np.interp(sigma, _FORE_PITCH_SIGMA, pitch_points))
+    else:
+        height = c.swing_height_hind_m * math.sin(math.pi * _hind_time_warp(sigma, c.hind_swing_peak_fraction))
+        pitch = 0.0
+    return ToeTarget(x, -depth_m + height, pitch, False)

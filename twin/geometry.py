@@ -1,0 +1,42 @@
+"""The controller's RobotGeometry, read from the compiled model (via Table I)."""
+
+from __future__ import annotations
+
+import mujoco
+
+from control.config import PlanarChain, RobotGeometry
+from twin.model.table1 import TableI, table1
+
+
+def _xz(vec) -> tuple[float, float]:
+    return (float(vec[0]), float(vec[2]))
+
+
+def _chain(model: mujoco.MjModel, bodies: tuple, joints: tuple, toe_site: str) -> PlanarChain:
+    """Link vectors from each joint's body to the next, the last to the toe site."""
+    links = [_xz(model.body(b).pos) for b in bodies[1:]]
+    links.append(_xz(model.site(toe_site).pos))
+    lower = tuple(float(model.joint(j).range[0]) for j in joints)
+    upper = tuple(float(model.joint(j).range[1]) for j in joints)
+    return PlanarChain(links_m=tuple(links), lower_rad=lower, upper_rad=upper)
+
+
+def robot_geometry(model: mujoco.MjModel, table: TableI | None = None) -> RobotGeometry:
+    """Everything the controller needs to know of this model; one source of truth."""
+    t = table or table1(model)
+    fore = _chain(model, ("lf_upper", "lf_lower", "lf_foot"), ("lf_shoulder", "lf_elbow", "lf_foot"), "lf_toe")
+    hind = _chain(model, ("lh_thigh", "lh_shank"), ("lh_hip", "lh_knee"), "lh_toe")
+    return RobotGeometry(
+        m_kg=t.m_kg,
+        h_m=t.h_m,
+        l_eq_m=t.l_eq_m,
+        omega_rps=t.omega_rps,
+        l_m=t.l_m,
+        l_f_m=t.l_f_m,
+        r_r_m=t.r_r_m,
+        l_h_m=dict(t.l_h_m),
+        l_w_m=t.l_w_m,
+        forelimb=fore,
+        hindlimb=hind,
+        outrigger_rad=t.outrigger_angle_rad,
+    )

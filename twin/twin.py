@@ -1,0 +1,247 @@
+"""`Twin`: the MuJoCo model driven by the paper's controller. The one Python API.
+
+    from twin import Twin
+    tw = Twin(rider=True, vef=True, terrain="flat", seed=0)
+    state = tw.reset()
+    tw.set_rider(lean_rad=0.0, throttle=0.3, steer=0.0)
+    state = tw.step(duration_s=2.0)
+
+Rates: physics at 1 kHz (model timestep), balance control at every physics
+step (1 kHz), limbs and neck at 200 Hz (control.config.GaitConfig.limb_rate_hz).
+The controller sees only `twin.sensors.SensorLayer` output.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+
+import mujoco
+import numpy as np
+
+from control.config import ControlConfig
+from control.controller import Controller, RemoteCommand, roll_pitch_yaw
+from control.mode import HALF_PI
+from twin.geometry import robot_geometry
+from twin.model.loader import DEFAULT_RIDER_MASS_KG, load_model
+from twin.model.table1 import table1
+from twin.sensors import SensorConfig, SensorLayer
+from twin.state import STATE_SCHEMA_VERSION
+
+LEAN_RANGE_RAD = (-0.3, 0.3)  # the rider_lean joint's range
+UNIT_RANGE = (-1.0, 1.0)
+P1YD_RANGE_M = (-0.08, 0.08)
+PUSH_FORCE_MAX_N = 2000.0
+PUSH_DURATION_RANGE_S = (0.001, 1.0)
+STEP_DURATION_MAX_S = 600.0
+
+
+def _check(name: str, value, lo: float, hi: float) -> float:
+    """A finite real in [lo, hi], else ValueError naming the field."""
+    if isinstance(value, bool) or not isinstance(value, (int, float, np.floating, np.integer)):
+        raise ValueError(f"{name} must be a number, got {type(value).__name__}")
+    v = float(value)
+    if not math.isfinite(v):
+        raise ValueError(f"{name} must be finite, got {v}")
+    if not lo <= v <= hi:
+        raise ValueError(f"{name} must be in [{lo}, {hi}], got {v}")
+    return v
+
+
+@dataclasses.dataclass
+class RiderInput:
+    lean_rad: float = 0.0
+    throttle: float = 0.0
+    steer: float = 0.0
+
+
+class Twin:
+    """The closed-loop twin. All methods validate their input and change nothing on error.
+
+    Args:
+        rider: a rider on the seat (else riderless, driven by the wireless controller).
+        vef: run the VEF loop (False: the ablation of the paper's Sec. IV-B.2).
+        terrain: "flat" or "cable_ramp" (0.04 m x 0.3 m ramp 5 m ahead).
+        seed: seeds sensor noise; same seed, same trajectory.
+        rider_mass_kg: the rider's mass.
+        sensors: noise / bias / latency of the sensor layer.
+        control: controller configuration (its vef flag is overridden by `vef`).
+    """
+
+    def __init__(
+        self,
+        rider: bool = True,
+        vef: bool = True,
+        terrain: str = "flat",
+        seed: int = 0,
+        rider_mass_kg: float = DEFAULT_RIDER_MASS_KG,
+        sensors: SensorConfig | None = None,
+        control: ControlConfig | None = None,
+    ) -> None:
+        if not isinstance(seed, int) or isinstance(seed, bool):
+            raise ValueError(f"seed must be an int, got {seed!r}")
+        self.rider_present = bool(rider)
+        self.terrain = terrain
+        self.seed = seed
+        self.model = load_model(rider=self.rider_present, rider_mass_kg=rider_mass_kg, terrain=terrain)
+        self.data = mujoco.MjData(self.model)
+        self.table1 = table1(self.model)
+        self.geometry = robot_geometry(self.model, self.table1)
+        self.control_config = (control or ControlConfig()).replace(vef_enabled=bool(vef))
+        self.sensor_config = sensors or SensorConfig()
+        self.controller = Controller(self.geometry, self.control_config, rider_present=self.rider_present)
+        self.sensors = SensorLayer(self.model, self.sensor_config, seed)
+        m = self.model
+        self._act = {m.actuator(i).name: i for i in range(m.nu)}
+        self._torso = m.body("torso").id
+        self._outriggers = {m.geom("outrigger_left").id, m.geom("outrigger_right").id}
+        self._joint_names = [m.joint(i).name for i in range(m.njnt) if m.jnt_type[i] == mujoco.mjtJoint.mjJNT_HINGE]
+        self._joint_qadr = {n: int(m.joint(n).qposadr[0]) for n in self._joint_names}
+        self.reset()
+
+    # -- commands ------------------------------------------------------------------------
+    def reset(self, standstill_sign: float = 1.0) -> dict:
+        """Standstill with the rear wheel at delta_r = +pi/2 (or -pi/2), everything at rest."""
+        key = "home" if standstill_sign >= 0 else "standing_minus"
+        mujoco.mj_resetDataKeyframe(self.model, self.data, self.model.keyframe(key).id)
+        mujoco.mj_forward(self.model, self.data)
+        self.sensors = SensorLayer(self.model, self.sensor_config, self.seed)
+        joints = {n: float(self.data.qpos[a]) for n, a in self._joint_qadr.items()}
+        self.controller.reset(standstill_sign=standstill_sign, joint_pos_rad=joints)
+        self.rider_input = RiderInput()
+        self.remote = RemoteCommand()
+        self.support_requested = False
+        self._push_force = np.zeros(3)
+        self._push_until_s = -1.0
+        self.seq = 0
+        self.outrigger_events = 0
+        self._outrigger_contact = False
+        self.events: list = []
+        self._last_mode = self.controller.mode
+        self._last_gait = self.controller.cpg.gait
+        self._apply(self.controller.step(self.sensors.measure(self.data, 0.0, 0.0), self.remote, self.model.opt.timestep))
+        return self.state()
+
+    def set_rider(self, lean_rad: float = 0.0, throttle: float = 0.0, steer: float = 0.0) -> None:
+        """The rider's lean (rad, + toward +y, in LEAN_RANGE_RAD), grip pull/push and steering torque in [-1, 1]."""
+        if not self.rider_present:
+            raise ValueError("this twin has no rider: use set_remote")
+        lean = _check("lean_rad", lean_rad, *LEAN_RANGE_RAD)
+        thr = _check("throttle", throttle, *UNIT_RANGE)
+        st = _check("steer", steer, *UNIT_RANGE)
+        self.rider_input = RiderInput(lean, thr, st)
+
+    def set_remote(self, p1yd_m: float = 0.0, throttle: float = 0.0, steer: float = 0.0, enabled: bool = False) -> None:
+        """The wireless controller: P1yd (m, in P1YD_RANGE_M), throttle and steer in [-1, 1]."""
+        if not isinstance(enabled, bool):
+            raise ValueError(f"enabled must be a bool, got {type(enabled).__name__}")
+        p = _check("p1yd_m", p1yd_m, *P1YD_RANGE_M)
+        thr = _check("throttle", throttle, *UNIT_RANGE)
+        st = _check("steer", steer, *UNIT_RANGE)
+        if enabled and self.rider_present:
+            raise ValueError("the wireless controller drives the riderless robot only (rider present)")
+        self.remote = RemoteCommand(p, thr, st, enabled)
+
+    def set_support(self, requested: bool) -> None:
+        """Ask for the support posture (limbs to the ground) for mounting or dismounting."""
+        if not isinstance(requested, bool):
+            raise ValueError("requested must be a bool")
+        self.support_requested = requested
+
+    def push(self, force_n=(0.0, 300.0, 0.0), duration_s: float = 0.1) -> None:
+        """An external force on the trunk's CoM, world frame, for duration_s of simulated time."""
+        try:
+            f = [float(x) for x in force_n]
+        except (TypeError, ValueError):
+            raise ValueError("force_n must be three numbers") from None
+        if len(f) != 3:
+            raise ValueError(f"force_n must have 3 components, got {len(f)}")
+        for i, fi in enumerate(f):
+            _check(f"force_n[{i}]", fi, -PUSH_FORCE_MAX_N, PUSH_FORCE_MAX_N)
+        if math.hypot(*f) > PUSH_FORCE_MAX_N:
+            raise ValueError(f"|force_n| must be at most {PUSH_FORCE_MAX_N} N")
+        dur = _check("duration_s", duration_s, *PUSH_DURATION_RANGE_S)
+        self._push_force = np.array(f)
+        self._push_until_s = self.data.time + dur
+
+    # -- simulation ----------------------------------------------------------------------
+    def _apply(self, cmd) -> None:
+        ctrl, a = self.data.ctrl, self._act
+        ctrl[a["front_steer"]] = cmd.front_steer_rad
+        ctrl[a["rear_steer"]] = cmd.rear_steer_rad
+        ctrl[a["rear_wheel"]] = cmd.rear_wheel_torque_nm
+        for name, q in cmd.joint_targets_rad.items():
+            ctrl[a[name]] = q
+        if self.rider_present:
+            ctrl[a["rider_lean"]] = self.rider_input.lean_rad
+
+    def _physics_step(self) -> None:
+        d = self.data
+        d.xfrc_applied[self._torso, :3] = self._push_force if d.time < self._push_until_s else 0.0
+        r = self.rider_input
+        s = self.sensors.measure(d, r.steer, r.throttle)
+        cmd = self.controller.step(s, self.remote, self.model.opt.timestep, self.support_requested)
+        self._apply(cmd)
+        mujoco.mj_step(self.model, d)
+        self._check_contacts()
+
+    def _check_contacts(self) -> None:
+        d = self.data
+        touching = False
+        for i in range(d.ncon):
+            c = d.contact[i]
+            if c.geom1 in self._outriggers or c.geom2 in self._outriggers:
+                touching = True
+                break
+        if touching and not self._outrigger_contact:
+            self.outrigger_events += 1
+            self.events.append({"type": "outrigger_contact", "t": d.time})
+        self._outrigger_contact = touching
+
+    def step(self, duration_s: float = 0.01) -> dict:
+        """Advance simulated time by duration_s (rounded to whole physics steps); return the state."""
+        dur = _check("duration_s", duration_s, 0.0, STEP_DURATION_MAX_S)
+        n = int(round(dur / self.model.opt.timestep))
+        for _ in range(n):
+            self._physics_step()
+        if not (np.all(np.isfinite(self.data.qpos)) and np.all(np.isfinite(self.data.qvel))):
+            self.reset()
+            self.events.append({"type": "nonfinite_reset", "t": 0.0})
+        self._note_changes()
+        self.seq += 1
+        return self.state()
+
+    def _note_changes(self) -> None:
+        mode, gait = self.controller.mode, self.controller.cpg.gait
+        if mode != self._last_mode:
+            self.events.append({"type": "mode", "from": self._last_mode, "to": mode, "t": self.data.time})
+            self._last_mode = mode
+        if gait != self._last_gait:
+            self.events.append({"type": "gait", "from": self._last_gait, "to": gait, "t": self.data.time})
+            self._last_gait = gait
+
+    def drain_events(self) -> list:
+        out, self.events = self.events, []
+        return out
+
+    # -- state ---------------------------------------------------------------------------
+    def truth(self) -> dict:
+        """Simulator truth used for the state dict (never given to the controller)."""
+        d = self.data
+        quat = d.qpos[3:7].copy()
+        roll, pitch, yaw = roll_pitch_yaw(quat)
+        # World linear velocity of the trunk, in the heading frame.
+        vx, vy = d.qvel[0], d.qvel[1]
+        v_fwd = math.cos(yaw) * vx + math.sin(yaw) * vy
+        yaw_rate = float(d.qvel[5])  # body z rate ~ yaw rate for small roll/pitch
+        rot = d.xmat[self._torso].reshape(3, 3)
+        yaw_rate = float((rot @ d.qvel[3:6])[2])
+        return {"roll_rad": roll, "pitch_rad": pitch, "yaw_rad": yaw, "yaw_rate_rps": yaw_rate, "v_fwd_mps": v_fwd}
+
+    def state(self) -> dict:
+        from twin.state import build_state
+
+        return build_state(self)
+
+
+__all__ = ["Twin", "HALF_PI", "STATE_SCHEMA_VERSION"]
