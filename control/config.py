@@ -68,6 +68,7 @@ class GaitConfig:
     # Hysteresis half-band around each threshold, so that a V_ox dwelling at a
     # threshold with sensor noise (~0.01 m/s here) cannot make the gait chatter.
     hysteresis_mps: float = 0.04
+    gait_dwell_s: float = 0.2  # a new gait must be wanted this long before it is taken
     k_theta_per_s: float = -0.5  # paper: K_theta = -0.5
     limb_rate_hz: float = 200.0
 

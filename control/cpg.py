@@ -38,15 +38,33 @@ class GaitSelector:
     at most half of epsilon_v, so that "stop" still means nearly still): the
     gait goes up when V_ox passes threshold + band and down when it falls below
     threshold - band. A V_ox dwelling at a threshold with noise smaller than
-    the band therefore never chatters. With hysteresis = 0 this is exactly
-    ``gait_for_speed``.
+    the band therefore never chatters. On top of the band, a new gait must be
+    asked for during `dwell_s` in a row before it is taken, so that noise
+    spikes beyond the band are ignored too. With hysteresis = 0 and no dwell
+    this is exactly ``gait_for_speed``.
     """
 
     def __init__(self, config: GaitConfig, gait: str = "stop") -> None:
         self.config = config
         self.gait = gait
+        self._candidate = gait
+        self._candidate_s = 0.0
 
-    def update(self, v_ox_mps: float) -> str:
+    def update(self, v_ox_mps: float, dt_s: float = 0.0) -> str:
+        """Feed one V_ox sample (m/s) taken dt_s after the previous one; return the gait."""
+        wanted = self._banded(v_ox_mps)
+        if wanted == self.gait:
+            self._candidate, self._candidate_s = wanted, 0.0
+            return self.gait
+        if wanted != self._candidate:
+            self._candidate, self._candidate_s = wanted, 0.0
+        self._candidate_s += dt_s
+        if self._candidate_s + 1e-12 >= self.config.gait_dwell_s:
+            self.gait = wanted
+            self._candidate_s = 0.0
+        return self.gait
+
+    def _banded(self, v_ox_mps: float) -> str:
         c = self.config
         v = abs(v_ox_mps)  # the limbs step the same way when reversing
         h_stop = min(c.hysteresis_mps, 0.5 * c.eps_v_mps)
@@ -62,7 +80,6 @@ class GaitSelector:
             g = "stop"
         if h_stop == 0.0 and h_run == 0.0:
             g = gait_for_speed(v, c.eps_v_mps, c.v_th_mps)
-        self.gait = g
         return g
 
 
@@ -103,7 +120,7 @@ class Cpg:
 
     def step(self, v_ox_mps: float, dt_s: float) -> None:
         c = self.config
-        gait = self.selector.update(v_ox_mps)
+        gait = self.selector.update(v_ox_mps, dt_s)
         self.theta_cpg_rad += cpg_phase_rate(abs(v_ox_mps), c.pi_over_w_traj_per_m) * dt_s
         self.theta_d_rad = desired_phases(self.theta_cpg_rad, gait)
         for j in LIMBS:

@@ -1,0 +1,121 @@
+"""The mode state machine, the rider / remote inputs, and the purity of control/."""
+
+from __future__ import annotations
+
+import ast
+import math
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+from control import inputs
+from control.config import DriveConfig, ModeConfig
+from control.mode import LOCOMOTION, STANDSTILL, SUPPORT, TRANSITION, ModeMachine
+
+CONTROL_DIR = Path(__file__).resolve().parents[1] / "control"
+HALF_PI = math.pi / 2
+
+
+def test_standstill_to_locomotion_goes_through_the_transition():
+    m = ModeMachine(ModeConfig())
+    assert m.update(False, 0.0, HALF_PI) == STANDSTILL
+    assert m.update(True, 0.0, HALF_PI) == TRANSITION and m.direction == "start"
+    assert m.update(True, 0.2, 0.3) == TRANSITION  # too slow yet
+    assert m.update(True, 0.4, 0.3) == LOCOMOTION
+
+
+def test_the_locomotion_law_is_refused_at_standstill():
+    m = ModeMachine(ModeConfig())
+    for _ in range(100):
+        assert m.update(True, 0.0, HALF_PI) != LOCOMOTION
+    assert not m.locomotion_law_allowed(0.0, 0.0)
+    assert not m.locomotion_law_allowed(1.0, HALF_PI)  # rear wheel sideways
+    assert m.locomotion_law_allowed(1.0, 0.1)
+
+
+def test_locomotion_back_to_standstill_when_stopped_without_drive():
+    m = ModeMachine(ModeConfig())
+    m.update(True, 0.0, HALF_PI)
+    m.update(True, 0.5, 0.2)
+    assert m.mode == LOCOMOTION
+    assert m.update(False, 1.0, 0.0) == LOCOMOTION  # coasting fast: stay
+    assert m.update(False, 0.1, -0.05) == TRANSITION and m.direction == "stop"
+    assert m.standstill_sign == -1.0  # travels to the nearer side
+    assert m.update(False, 0.0, -1.0) == TRANSITION
+    assert m.update(False, 0.0, -HALF_PI + 0.01) == STANDSTILL
+
+
+def test_steering_target_travels_at_the_transition_rate_in_both_directions():
+    cfg = ModeConfig()
+    m = ModeMachine(cfg)
+    m.update(True, 0.0, HALF_PI)
+    target, dt = HALF_PI, 0.001
+    for _ in range(100):
+        target = m.steer_target(target, dt, 0.28)
+    assert target == pytest.approx(HALF_PI - 100 * dt * cfg.transition_steer_rate_rps)
+    for _ in range(2000):
+        target = m.steer_target(target, dt, 0.28)
+    assert target == pytest.approx(0.28)
+    m.mode, m.direction = TRANSITION, "stop"
+    for _ in range(2000):
+        target = m.steer_target(target, dt, 0.28)
+    assert target == pytest.approx(HALF_PI)
+
+
+def test_support_posture_only_from_standstill_and_ignores_motion():
+    m = ModeMachine(ModeConfig())
+    assert m.update(True, 0.0, HALF_PI, support_requested=True) == SUPPORT  # mounting beats throttle
+    m = ModeMachine(ModeConfig())
+    m.update(True, 0.0, HALF_PI)
+    assert m.update(True, 0.2, 1.0, support_requested=True) == TRANSITION  # not while moving
+    m = ModeMachine(ModeConfig())
+    assert m.update(False, 0.0, HALF_PI, support_requested=True) == SUPPORT
+    assert m.update(True, 0.0, HALF_PI, support_requested=True) == SUPPORT
+    assert m.update(False, 0.0, HALF_PI, support_requested=False) == STANDSTILL
+
+
+def test_rider_inputs_map_to_steering_drive_and_brake():
+    c = DriveConfig()
+    assert inputs.front_steer_from_grip(1.0, c) == pytest.approx(c.front_steer_max_rad)
+    assert inputs.front_steer_from_grip(-5.0, c) == pytest.approx(-c.front_steer_max_rad)
+    assert inputs.rider_drive_torque(0.5, 1.0, c) == pytest.approx(0.5 * c.tau_rider_max_nm)
+    assert inputs.rider_drive_torque(-1.0, 2.0, c) == pytest.approx(-c.tau_brake_max_nm * math.tanh(20.0))
+    assert inputs.rider_drive_torque(-1.0, 0.0, c) == 0.0  # a held brake never drives backward
+    assert inputs.speed_limited(100.0, 2.5, 2.2, c) < 0.0
+    assert inputs.speed_limited(1e6, 1.0, 2.2, c) == c.tau_drive_max_nm
+
+
+def test_p1yd_is_zero_with_a_rider_and_the_remotes_without():
+    c = DriveConfig()
+    assert inputs.desired_p1y(True, True, 0.05, c) == 0.0
+    assert inputs.desired_p1y(False, True, 0.05, c) == 0.05
+    assert inputs.desired_p1y(False, False, 0.05, c) == 0.0
+
+
+def test_control_imports_no_simulator_or_network_module():
+    forbidden = {"mujoco", "zenoh", "fastapi", "uvicorn", "viser", "httpx", "socket", "twin", "server", "web_panels"}
+    for path in CONTROL_DIR.glob("*.py"):
+        tree = ast.parse(path.read_text())
+        for node in ast.walk(tree):
+            names = []
+            if isinstance(node, ast.Import):
+                names = [a.name for a in node.names]
+            elif isinstance(node, ast.ImportFrom) and node.module:
+                names = [node.module]
+            for n in names:
+                assert n.split(".")[0] not in forbidden, f"{path.name} imports {n}"
+    code = "import sys, control.controller; print(sorted(m for m in ('mujoco','zenoh','fastapi','viser') if m in sys.modules))"
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout.strip()
+    assert out == "[]"
+
+
+def test_every_equation_function_cites_the_paper():
+    labels = ["theta_CPG", "theta_d", "l_gnd_LF", "state_eq", "u_DCM", "tau_drive", "state_eq_run", "V_ry", "V_by", "u_run", "K_P", "V_by_DOB"]
+    text = "\n".join(p.read_text() for p in CONTROL_DIR.glob("*.py"))
+    for label in labels:
+        assert f"Eq. ({label})" in text or f"Eqs. ({label})" in text, label
+    readme = (CONTROL_DIR / "README.md").read_text()
+    for label in labels:
+        assert label in readme, label
