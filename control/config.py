@@ -42,6 +42,8 @@ class RobotGeometry:
         l_w_m: lateral offset of the shoulders / hips (l_w).
         forelimb, hindlimb: the sagittal chains.
         outrigger_rad: roll at which the outriggers touch.
+        m_lateral_rear_kg: effective mass for a lateral force at the rear contact.
+        m_forward_kg: effective mass for the forward drive.
     """
 
     m_kg: float
@@ -55,6 +57,8 @@ class RobotGeometry:
     l_w_m: float
     forelimb: PlanarChain
     hindlimb: PlanarChain
+    m_lateral_rear_kg: float
+    m_forward_kg: float
     outrigger_rad: float = 0.088
 
 
@@ -70,7 +74,7 @@ class GaitConfig:
     hysteresis_mps: float = 0.04
     gait_dwell_s: float = 0.2  # a new gait must be wanted this long before it is taken
     k_theta_per_s: float = -0.5  # paper: K_theta = -0.5
-    limb_rate_hz: float = 200.0
+    limb_rate_hz: float = 250.0  # every 2nd balance tick at 500 Hz
 
 
 @dataclasses.dataclass(frozen=True)
@@ -115,14 +119,18 @@ class BalanceConfig:
     """Gains of the two balance laws (paper Sec. IV); poles are our choice."""
 
     standstill_dcm_pole: float = -3.0  # DCM pole omega - K_xi/omega, so K_xi = omega (omega - pole)
+    # Eq. (u_DCM) alone settles P1y at K_xi/(K_xi - omega^2) P1yd (about 2 P1yd
+    # with these poles); adding u_ff = omega^2 P1yd, the support acceleration
+    # that holds the mass at P1yd, makes P1y settle at P1yd. False = the paper's law.
+    p1yd_feedforward: bool = True
     lambda1: float = -4.0  # locomotion poles lambda1, lambda2 (lambda3 = -omega)
     lambda2: float = -5.0
     k_dob_per_s: float = 5.0  # K_DOB of Eq. (V_by_DOB)
     k_vef_per_s: float = 1.0  # K_VEF: pull of the desired state back to the regulated one
     v_limb_max_mps: float = 2.2  # paper: V_ox_limb = 2.2 m/s
     pole_zero_margin: float = 0.8  # speed never above this fraction of L_f omega
-    steer_rate_max_rps: float = 4.0
-    locomotion_steer_max_rad: float = 0.6
+    steer_rate_max_rps: float = 6.0
+    locomotion_steer_max_rad: float = 0.9
     min_rolling_speed_mps: float = 0.15  # |R_r omega_r cos delta_r| floor in the steering law
     wheel_accel_filter_hz: float = 20.0  # low-pass for omega_r dot
 
@@ -135,7 +143,7 @@ class DriveConfig:
     tau_rider_max_nm: float = 60.0  # full grip-bar pull
     tau_brake_max_nm: float = 90.0  # full push
     front_steer_max_rad: float = 0.3  # front wheel range
-    front_steer_gain_rad: float = 0.3  # delta_f per unit steering torque
+    front_steer_gain_rad: float = 0.15  # delta_f per unit steering torque: small, as the paper says
     speed_limit_gain_nm_per_mps: float = 400.0  # torque cut above the speed limit
     remote_speed_max_mps: float = 1.5  # remote throttle 1.0 = this speed
     remote_speed_gain_nm_per_mps: float = 150.0
@@ -148,9 +156,13 @@ class ModeConfig:
 
     throttle_start: float = 0.05  # throttle that starts the standstill -> locomotion transition
     transition_steer_rate_rps: float = 3.0  # delta_r travel rate between +-pi/2 and the running range
-    locomotion_on_speed_mps: float = 0.35  # enter the locomotion law above this
+    locomotion_on_speed_mps: float = 0.2  # enter the locomotion law above this
     locomotion_on_steer_rad: float = 0.35  # ... and with |delta_r| below this
-    locomotion_off_speed_mps: float = 0.25  # below this with no throttle: go back to standstill
+    locomotion_off_speed_mps: float = 0.15  # below this with no throttle: go back to standstill
+    # While delta_r travels, part of the forward torque pushes sideways; cap it so
+    # that the balance torque dominates until the locomotion law takes over.
+    transition_forward_torque_max_nm: float = 40.0
+    transition_goal_gain_per_s: float = 1.5  # weak pull of delta_r toward the mode's goal angle
     stop_brake_gain_nm_per_mps: float = 120.0
     standstill_steer_tolerance_rad: float = 0.03
 
@@ -167,7 +179,7 @@ class ControlConfig:
     drive: DriveConfig = DriveConfig()
     mode: ModeConfig = ModeConfig()
     vef_enabled: bool = True
-    balance_rate_hz: float = 1000.0
+    balance_rate_hz: float = 500.0  # the twin samples sensors and runs balance at this rate
 
     def replace(self, **changes) -> "ControlConfig":
         return dataclasses.replace(self, **changes)

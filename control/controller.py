@@ -18,6 +18,7 @@ from control.cpg import Cpg
 from control.ik import LevenbergMarquardtIK
 from control.mode import HALF_PI, LOCOMOTION, STANDSTILL, SUPPORT, TRANSITION, ModeMachine
 from control.trajectory import in_stance, toe_target
+from control.transition import vectoring
 from control.vef import VirtualExternalForce, v_by_model_dot
 
 LIMB_JOINTS = {
@@ -96,7 +97,7 @@ class Controller:
         self.config = config
         self.rider_present = rider_present
         self.k_xi = standstill.k_xi_for_dcm_pole(geometry.omega_rps, config.balance.standstill_dcm_pole)
-        self.torque_per_accel = standstill.lateral_torque_per_accel(geometry.m_kg, geometry.r_r_m, geometry.l_m, geometry.l_f_m)
+        self.torque_per_accel = standstill.lateral_torque_per_accel(geometry.m_lateral_rear_kg, geometry.r_r_m, geometry.l_m, geometry.l_f_m)
         self.v_limit_mps = speed_limit_mps(geometry, config.balance)
         self.ik = {
             j: LevenbergMarquardtIK(geometry.forelimb if j in FORELIMBS else geometry.hindlimb, track_pitch=j in FORELIMBS)
@@ -124,6 +125,7 @@ class Controller:
                 q = 0.5 * (lower + upper)
             self.q_limb[j] = np.clip(q, lower, upper)
         self.neck_cmd = {"neck_yaw": 0.0, "neck_pitch": 0.0}
+        self._update_joint_targets()
         self.t = {}
         self.tau_fore_aft_nm = 0.0
 
@@ -188,25 +190,19 @@ class Controller:
         else:
             self.tau_fore_aft_nm = 0.0
             u = standstill.dcm_input(p1y, p1y_dot, p1yd, self.k_xi, g.omega_rps)
-            tau_lateral = self.torque_per_accel * u
-            if mode == TRANSITION and self.modes.direction == "start":
-                tau_forward = tau_demand
-            elif mode == TRANSITION:
-                tau_forward = -c.mode.stop_brake_gain_nm_per_mps * v_ox
+            if c.balance.p1yd_feedforward:
+                u += standstill.p1yd_feedforward(p1yd, g.omega_rps)
+            if mode == TRANSITION:
+                tau = self._transition(u, tau_demand, v_ox, omega_r, delta_r, dt_s)
             else:
-                tau_forward = 0.0
-            self.rear_steer_target_rad = self.modes.steer_target(
-                self.rear_steer_target_rad, dt_s, 0.8 * c.mode.locomotion_on_steer_rad
-            )
-            # Project the wanted lateral and forward torques on the wheel's heading;
-            # at delta_r = +-pi/2 this is Eq. (tau_drive) exactly.
-            tau = tau_lateral * math.sin(delta_r) + tau_forward * math.cos(delta_r)
+                # Standstill and support: Eq. (tau_drive), rear wheel held at +-pi/2.
+                self.rear_steer_target_rad = self.modes.standstill_goal(delta_r)
+                tau = standstill.standstill_drive_torque(u, delta_r, self.torque_per_accel)
             tau = max(-c.drive.tau_drive_max_nm, min(c.drive.tau_drive_max_nm, tau))
 
         self._limbs(dt_s, v_ox, roll, yaw_rate, mode == SUPPORT)
 
-        targets = {name: float(q) for j in LIMBS for name, q in zip(LIMB_JOINTS[j], self.q_limb[j])}
-        targets.update(self.neck_cmd)
+        targets = self._joint_targets
         self.t = {
             "roll_rad": roll, "roll_rate_rps": roll_rate, "yaw_rate_rps": yaw_rate,
             "p1y_m": p1y, "p1y_dot_mps": p1y_dot, "p1yd_m": p1yd, "v_ox_mps": v_ox,
@@ -217,6 +213,28 @@ class Controller:
         return Commands(delta_f, self.rear_steer_target_rad, tau, targets)
 
     # -- parts ----------------------------------------------------------------------------
+    def _transition(self, u: float, tau_demand: float, v_ox: float, omega_r: float, delta_r: float, dt_s: float) -> float:
+        """delta_r travels by contact-acceleration vectoring (control/transition.py)."""
+        g, c = self.geometry, self.config
+        # N m of wheel torque per m/s^2 of rear-contact acceleration, along x and along y.
+        mx_r, my_r = g.m_forward_kg * g.r_r_m, g.m_lateral_rear_kg * g.r_r_m
+        if self.modes.direction == "start":
+            cap = c.mode.transition_forward_torque_max_nm
+            a_x = max(-cap, min(cap, tau_demand)) / mx_r
+        else:
+            a_x = -c.mode.stop_brake_gain_nm_per_mps * v_ox / mx_r
+        goal = self.modes.standstill_goal(self.rear_steer_target_rad)
+        a_y = u * g.l_m / g.l_f_m  # support acceleration -> rear contact acceleration
+        v_w_dot, rate = vectoring(
+            a_x, a_y, g.r_r_m * omega_r, delta_r, goal, c.mode.transition_goal_gain_per_s,
+            c.balance.min_rolling_speed_mps, c.balance.steer_rate_max_rps,
+        )
+        self.rear_steer_target_rad = max(-HALF_PI, min(HALF_PI, self.rear_steer_target_rad + rate * dt_s))
+        # Torque along the heading: each wanted acceleration with its own effective mass.
+        s, co = math.sin(delta_r), math.cos(delta_r)
+        del v_w_dot
+        return co * mx_r * a_x + s * my_r * a_y
+
     def _filter_wheel_accel(self, omega_r: float, dt_s: float) -> None:
         if self.prev_wheel_rps is not None and dt_s > 0:
             raw = (omega_r - self.prev_wheel_rps) / dt_s
@@ -250,11 +268,17 @@ class Controller:
                 zs = -(depth + tc.support_depth_extra_m)
                 b = self.support_blend
                 x, z, pitch = (1 - b) * x + b * xs, (1 - b) * z + b * zs, (1 - b) * pitch
-            self.q_limb[j] = self.ik[j].solve(self.q_limb[j], (x, z), pitch, iterations=2)
+            self.q_limb[j] = self.ik[j].solve(self.q_limb[j], (x, z), pitch, iterations=1)
         self.neck_cmd = {
             "neck_yaw": neck.neck_yaw(yaw_rate, c.neck.yaw_gain_s, c.neck.yaw_limit_rad),
             "neck_pitch": neck.neck_pitch(self.cpg.theta_cpg_rad, c.neck.g_neck_rad),
         }
+        self._update_joint_targets()
+
+    def _update_joint_targets(self) -> None:
+        targets = {name: float(q) for j in LIMBS for name, q in zip(LIMB_JOINTS[j], self.q_limb[j])}
+        targets.update(self.neck_cmd)
+        self._joint_targets = targets
 
     def telemetry(self) -> dict:
         """The controller's internal values for the state dict (all floats, SI units)."""

@@ -19,39 +19,61 @@ import numpy as np
 from control.config import PlanarChain
 
 
-def _rot(angle_rad: float, v: np.ndarray) -> np.ndarray:
-    """Rotate a sagittal (x, z) vector about +y (MuJoCo hinge convention)."""
-    c, s = math.cos(angle_rad), math.sin(angle_rad)
-    return np.array([c * v[0] + s * v[1], -s * v[0] + c * v[1]])
+def _points(chain: PlanarChain, q_rad) -> tuple[list, float]:
+    """Joint positions (x, z) from the root, the tip last, and the tip's pitch.
+
+    Pure floats: these chains have 2 or 3 joints and run 800 times a second,
+    where numpy's per-call overhead would dominate.
+    """
+    x = z = angle = 0.0
+    pts = [(0.0, 0.0)]
+    for qi, (lx, lz) in zip(q_rad, chain.links_m):
+        angle += qi
+        c, s = math.cos(angle), math.sin(angle)
+        # Rotation about +y (MuJoCo hinge convention): (x, z) -> (c x + s z, -s x + c z)
+        x += c * lx + s * lz
+        z += -s * lx + c * lz
+        pts.append((x, z))
+    return pts, angle
 
 
-def forward_kinematics(chain: PlanarChain, q_rad: np.ndarray) -> tuple[np.ndarray, float]:
+def forward_kinematics(chain: PlanarChain, q_rad) -> tuple[np.ndarray, float]:
     """P_a position (x, z) and the last link's pitch (sum of joint angles)."""
-    p = np.zeros(2)
-    angle = 0.0
-    for qi, link in zip(q_rad, chain.links_m):
-        angle += qi
-        p = p + _rot(angle, np.asarray(link, dtype=float))
-    return p, angle
+    pts, angle = _points(chain, q_rad)
+    return np.array(pts[-1]), angle
 
 
-def jacobian(chain: PlanarChain, q_rad: np.ndarray) -> np.ndarray:
+def _jacobian_rows(pts: list) -> list:
+    """Rows d(x, z, pitch)/dq: d/dq_i of R_y(q) r is (r_z, -r_x) for r = tip - joint_i."""
+    tx, tz = pts[-1]
+    n = len(pts) - 1
+    return [[tz - pts[i][1] for i in range(n)], [-(tx - pts[i][0]) for i in range(n)], [1.0] * n]
+
+
+def jacobian(chain: PlanarChain, q_rad) -> np.ndarray:
     """3 x n Jacobian of (x, z, pitch) with respect to q."""
-    n = len(q_rad)
-    points = [np.zeros(2)]
-    angle = 0.0
-    for qi, link in zip(q_rad, chain.links_m):
-        angle += qi
-        points.append(points[-1] + _rot(angle, np.asarray(link, dtype=float)))
-    tip = points[-1]
-    jac = np.zeros((3, n))
-    for i in range(n):
-        r = tip - points[i]
-        # d/dq of R_y(q) r at q: (x, z) -> (z, -x)
-        jac[0, i] = r[1]
-        jac[1, i] = -r[0]
-        jac[2, i] = 1.0
-    return jac
+    return np.array(_jacobian_rows(_points(chain, q_rad)[0]))
+
+
+def _solve_spd(a: list, b: list) -> list:
+    """Solve a small symmetric positive-definite system by Gaussian elimination."""
+    n = len(b)
+    a = [row[:] for row in a]
+    b = b[:]
+    for k in range(n):
+        piv = a[k][k]
+        for i in range(k + 1, n):
+            f = a[i][k] / piv
+            for j in range(k, n):
+                a[i][j] -= f * a[k][j]
+            b[i] -= f * b[k]
+    x = [0.0] * n
+    for i in range(n - 1, -1, -1):
+        acc = b[i]
+        for j in range(i + 1, n):
+            acc -= a[i][j] * x[j]
+        x[i] = acc / a[i][i]
+    return x
 
 
 class LevenbergMarquardtIK:
@@ -67,36 +89,54 @@ class LevenbergMarquardtIK:
     def __init__(self, chain: PlanarChain, track_pitch: bool, w_e=(1.0, 1.0, 0.05), wbar_n: float = 1e-4):
         self.chain = chain
         self.track_pitch = track_pitch
-        rows = 3 if track_pitch else 2
-        self.w_e = np.diag(np.asarray(w_e[:rows], dtype=float))
+        self.rows = 3 if track_pitch else 2
+        self._w = [float(w) for w in w_e[: self.rows]]
+        self.w_e = np.diag(self._w)
         self.wbar_n = wbar_n
         self.lower = np.asarray(chain.lower_rad, dtype=float)
         self.upper = np.asarray(chain.upper_rad, dtype=float)
+        self._lo = list(chain.lower_rad)
+        self._hi = list(chain.upper_rad)
 
-    def error(self, q_rad: np.ndarray, target_xz_m, target_pitch_rad: float = 0.0) -> np.ndarray:
-        p, pitch = forward_kinematics(self.chain, q_rad)
-        e = [target_xz_m[0] - p[0], target_xz_m[1] - p[1]]
+    def _error(self, pts: list, angle: float, target_xz_m, target_pitch_rad: float) -> list:
+        e = [target_xz_m[0] - pts[-1][0], target_xz_m[1] - pts[-1][1]]
         if self.track_pitch:
-            e.append(target_pitch_rad - pitch)
-        return np.asarray(e)
+            e.append(target_pitch_rad - angle)
+        return e
 
-    def step(self, q_rad: np.ndarray, target_xz_m, target_pitch_rad: float = 0.0) -> np.ndarray:
-        """One LM step: returns the joint displacement dq (rad) [Sugihara2011, Eq. (LM)]."""
-        e = self.error(q_rad, target_xz_m, target_pitch_rad)
-        jac = jacobian(self.chain, q_rad)[: len(e)]
-        energy = 0.5 * float(e @ self.w_e @ e)  # E = 1/2 e^T W_E e
-        w_n = (energy + self.wbar_n) * np.eye(len(q_rad))  # W_N = E I + wbar_n I
-        lhs = jac.T @ self.w_e @ jac + w_n
-        return np.linalg.solve(lhs, jac.T @ self.w_e @ e)
+    def error(self, q_rad, target_xz_m, target_pitch_rad: float = 0.0) -> np.ndarray:
+        pts, angle = _points(self.chain, q_rad)
+        return np.array(self._error(pts, angle, target_xz_m, target_pitch_rad))
 
-    def solve(self, q0_rad: np.ndarray, target_xz_m, target_pitch_rad: float = 0.0, iterations: int = 3) -> np.ndarray:
+    def _step(self, q: list, target_xz_m, target_pitch_rad: float) -> list:
+        pts, angle = _points(self.chain, q)
+        e = self._error(pts, angle, target_xz_m, target_pitch_rad)
+        jac = _jacobian_rows(pts)
+        w = self._w
+        rows, n = self.rows, len(q)
+        energy = 0.5 * (w[0] * e[0] * e[0] + w[1] * e[1] * e[1] + (w[2] * e[2] * e[2] if rows == 3 else 0.0))
+        damping = energy + self.wbar_n  # W_N = E I + wbar_n I, E = 1/2 e^T W_E e
+        jx, jz, jp = jac
+        wp = w[2] if rows == 3 else 0.0
+        ep = e[2] if rows == 3 else 0.0
+        lhs = [[w[0] * jx[i] * jx[j] + w[1] * jz[i] * jz[j] + wp * jp[i] * jp[j] + (damping if i == j else 0.0)
+                for j in range(n)] for i in range(n)]
+        rhs = [w[0] * jx[i] * e[0] + w[1] * jz[i] * e[1] + wp * jp[i] * ep for i in range(n)]
+        return _solve_spd(lhs, rhs)
+
+    def step(self, q_rad, target_xz_m, target_pitch_rad: float = 0.0) -> np.ndarray:
+        """One LM step: dq = (J^T W_E J + W_N)^-1 J^T W_E e [Sugihara2011], rad."""
+        return np.array(self._step([float(v) for v in q_rad], target_xz_m, target_pitch_rad))
+
+    def solve(self, q0_rad, target_xz_m, target_pitch_rad: float = 0.0, iterations: int = 3) -> np.ndarray:
         """Warm-started iterations, each projected onto the joint limits; never NaN."""
-        q = np.clip(np.asarray(q0_rad, dtype=float), self.lower, self.upper)
-        if not (np.all(np.isfinite(target_xz_m)) and math.isfinite(target_pitch_rad)):
-            return q
+        lo, hi = self._lo, self._hi
+        q = [min(max(float(v), lo[i]), hi[i]) for i, v in enumerate(q0_rad)]
+        if not (math.isfinite(target_xz_m[0]) and math.isfinite(target_xz_m[1]) and math.isfinite(target_pitch_rad)):
+            return np.array(q)
         for _ in range(iterations):
-            dq = self.step(q, target_xz_m, target_pitch_rad)
-            if not np.all(np.isfinite(dq)):
+            dq = self._step(q, target_xz_m, target_pitch_rad)
+            if not all(math.isfinite(v) for v in dq):
                 break
-            q = np.clip(q + dq, self.lower, self.upper)
-        return q
+            q = [min(max(q[i] + dq[i], lo[i]), hi[i]) for i in range(len(q))]
+        return np.array(q)

@@ -5,9 +5,10 @@
     standstill <--(support requested / released)--> support
 
 - standstill: delta_r = +-pi/2, the DCM law of Eq. (u_DCM) through the drive torque.
-- transition: delta_r travels between +-pi/2 and the running range at a fixed
-  rate; the drive torque is the standstill law's lateral torque and the
-  forward drive torque projected on the wheel's heading (sin and cos of delta_r).
+- transition: delta_r travels between +-pi/2 and the running range by
+  rear-contact acceleration vectoring (control/transition.py): the wheel
+  turns toward the direction it must push to keep balance while it starts or
+  brakes; going to standstill it ends on whichever side of +-pi/2 it reaches.
 - locomotion: delta_r from the steering-rate law of Eq. (u_run); the drive
   torque is the rider's plus the fore-aft perturbation.
 - support: standstill balance with the limbs reaching the ground to help
@@ -62,21 +63,17 @@ class ModeMachine:
                 self.direction = "start"
             elif abs(delta_r_rad) >= HALF_PI - c.standstill_steer_tolerance_rad:
                 m, self.direction = STANDSTILL, "none"
+                self.standstill_sign = 1.0 if delta_r_rad >= 0 else -1.0
         elif m == LOCOMOTION:
             if not wants_motion and v_ox_mps < c.locomotion_off_speed_mps:
                 m, self.direction = TRANSITION, "stop"
-                self.standstill_sign = 1.0 if delta_r_rad >= 0 else -1.0
         self.mode = m
         return m
 
-    def steer_target(self, current_target_rad: float, dt_s: float, running_floor_rad: float) -> float:
-        """delta_r target outside locomotion: hold +-pi/2, or travel at the transition rate."""
-        c = self.config
-        step = c.transition_steer_rate_rps * dt_s
-        if self.mode in (STANDSTILL, SUPPORT):
-            return self.standstill_sign * HALF_PI
-        if self.mode == TRANSITION and self.direction == "start":
-            goal = math.copysign(running_floor_rad, current_target_rad if current_target_rad != 0 else 1.0)
-        else:
-            goal = self.standstill_sign * HALF_PI
-        return current_target_rad + max(-step, min(step, goal - current_target_rad))
+    def standstill_goal(self, delta_r_rad: float) -> float:
+        """delta_r to hold or reach: +-pi/2, on the side the wheel is on (or was held at)."""
+        if self.mode == TRANSITION and self.direction == "stop":
+            return HALF_PI if delta_r_rad >= 0 else -HALF_PI
+        if self.mode == TRANSITION:
+            return 0.0
+        return self.standstill_sign * HALF_PI

@@ -33,26 +33,37 @@ def dcm_input(p1y_m: float, p1y_dot_mps: float, p1yd_m: float, k_xi: float, omeg
     return k_xi * (p1y_m - p1yd_m) + (k_xi / omega_rps) * (p1y_dot_mps - p1yd_dot_mps)
 
 
-def lateral_torque_per_accel(m_kg: float, r_r_m: float, l_m: float, l_f_m: float) -> float:
+def lateral_torque_per_accel(m_lateral_rear_kg: float, r_r_m: float, l_m: float, l_f_m: float) -> float:
     """N m of rear-wheel torque per m/s^2 of support acceleration u.
 
     Paper Eq. (tau_drive) writes m h u = tau_drive, a roll moment. A wheel turns
-    torque into force through its radius, so we use the force m u that
-    accelerates the whole mass at u, applied at the rear contact; at standstill
-    the body turns about the front contact and the rear contact is L/L_f as
-    far from it as the support under the CoG, so it must move L/L_f as much:
+    torque into force through its radius, and at standstill the body turns
+    about the front contact: the rear contact, L/L_f as far from it as the
+    support under the CoG, must accelerate at (L/L_f) u, and the lateral force
+    that does so is m_y,rear (L/L_f) u with m_y,rear = I_z,front / L^2 (+ the
+    wheel's spin inertia / R_r^2) the effective mass at the rear contact:
 
-        tau = m u R_r (L / L_f).
+        tau = m_y,rear R_r (L / L_f) u.
 
-    In MuJoCo this gives the DCM pole designed (tests/test_twin_standstill.py).
+    (Using the whole m instead realises twice the u with this model, and P1y
+    then settles at 0.6 P1yd instead of P1yd; tests/test_twin_balance.py.)
     """
-    return m_kg * r_r_m * l_m / l_f_m
+    return m_lateral_rear_kg * r_r_m * l_m / l_f_m
 
 
 def standstill_drive_torque(u_mps2: float, delta_r_rad: float, torque_per_accel: float) -> float:
-    """tau_drive = (m R_r L / L_f) u sin(delta_r), N m. Paper Eq. (tau_drive) and the one after it.
+    """tau_drive = (m_y,rear R_r L / L_f) u sin(delta_r), N m. Paper Eq. (tau_drive) and the one after it.
 
     sin(delta_r) = +-1 at delta_r = +-pi/2 sets the sign; a positive torque rolls
     the wheel forward along its heading, i.e. toward +y at delta_r = +pi/2.
     """
     return torque_per_accel * u_mps2 * math.sin(delta_r_rad)
+
+
+def p1yd_feedforward(p1yd_m: float, omega_rps: float) -> float:
+    """u_ff = omega^2 P1yd, m/s^2: the support acceleration that holds the mass at P1yd.
+
+    Our addition to Eq. (u_DCM) (config.BalanceConfig.p1yd_feedforward): in
+    Eq. (state_eq), P1y = P1yd is an equilibrium only if u = omega^2 P1yd.
+    """
+    return omega_rps**2 * p1yd_m

@@ -131,3 +131,19 @@ def test_vef_desired_velocity_settles_at_disturbance_over_k_vef():
         vef.step(v_by, 0.0, dt)
     assert -vef.v_by_dob_mps2 == pytest.approx(d, rel=1e-2)
     assert vef.v_byd_mps == pytest.approx(d / 1.0, rel=1e-2)
+
+
+@pytest.mark.parametrize("feedforward", [True, False])
+def test_p1y_settles_at_p1yd_with_feedforward_and_at_k_xi_ratio_without(feedforward):
+    """Integrate Eq. (state_eq) under Eq. (u_DCM), with and without u_ff = omega^2 P1yd."""
+    k_xi = standstill.k_xi_for_dcm_pole(OMEGA, -3.0)
+    p, v, dt, p1yd = 0.0, 0.0, 1e-4, 0.03
+    for _ in range(100000):
+        u = standstill.dcm_input(p, v, p1yd, k_xi, OMEGA)
+        if feedforward:
+            u += standstill.p1yd_feedforward(p1yd, OMEGA)
+        acc = OMEGA**2 * p - u
+        v += acc * dt
+        p += v * dt
+    expected = p1yd if feedforward else k_xi / (k_xi - OMEGA**2) * p1yd
+    assert p == pytest.approx(expected, rel=1e-4)

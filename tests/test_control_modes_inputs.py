@@ -22,7 +22,7 @@ def test_standstill_to_locomotion_goes_through_the_transition():
     m = ModeMachine(ModeConfig())
     assert m.update(False, 0.0, HALF_PI) == STANDSTILL
     assert m.update(True, 0.0, HALF_PI) == TRANSITION and m.direction == "start"
-    assert m.update(True, 0.2, 0.3) == TRANSITION  # too slow yet
+    assert m.update(True, 0.1, 0.3) == TRANSITION  # too slow yet
     assert m.update(True, 0.4, 0.3) == LOCOMOTION
 
 
@@ -42,26 +42,34 @@ def test_locomotion_back_to_standstill_when_stopped_without_drive():
     assert m.mode == LOCOMOTION
     assert m.update(False, 1.0, 0.0) == LOCOMOTION  # coasting fast: stay
     assert m.update(False, 0.1, -0.05) == TRANSITION and m.direction == "stop"
-    assert m.standstill_sign == -1.0  # travels to the nearer side
     assert m.update(False, 0.0, -1.0) == TRANSITION
     assert m.update(False, 0.0, -HALF_PI + 0.01) == STANDSTILL
 
 
-def test_steering_target_travels_at_the_transition_rate_in_both_directions():
-    cfg = ModeConfig()
-    m = ModeMachine(cfg)
+def test_standstill_side_is_where_the_wheel_arrives():
+    m = ModeMachine(ModeConfig())
     m.update(True, 0.0, HALF_PI)
-    target, dt = HALF_PI, 0.001
-    for _ in range(100):
-        target = m.steer_target(target, dt, 0.28)
-    assert target == pytest.approx(HALF_PI - 100 * dt * cfg.transition_steer_rate_rps)
-    for _ in range(2000):
-        target = m.steer_target(target, dt, 0.28)
-    assert target == pytest.approx(0.28)
-    m.mode, m.direction = TRANSITION, "stop"
-    for _ in range(2000):
-        target = m.steer_target(target, dt, 0.28)
-    assert target == pytest.approx(HALF_PI)
+    m.update(True, 0.5, 0.2)
+    m.update(False, 0.1, 0.0)
+    assert m.mode == TRANSITION and m.direction == "stop"
+    assert m.standstill_goal(-0.3) == -HALF_PI and m.standstill_goal(0.3) == HALF_PI
+    m.update(False, 0.0, -HALF_PI + 0.01)
+    assert m.mode == STANDSTILL and m.standstill_sign == -1.0
+    assert m.standstill_goal(0.0) == -HALF_PI
+
+
+def test_vectoring_is_the_standstill_law_sideways_and_the_steering_law_straight():
+    from control.transition import vectoring
+
+    # delta_r = pi/2, no forward demand: all of a_y goes to the wheel, no steering.
+    v_dot, rate = vectoring(0.0, 0.7, 0.0, HALF_PI, HALF_PI, 0.0, 0.15, 6.0)
+    assert v_dot == pytest.approx(0.7) and rate == pytest.approx(0.0, abs=1e-12)
+    # delta_r = 0, rolling at 1 m/s: a_y becomes a steering rate a_y / v, a_x the drive.
+    v_dot, rate = vectoring(0.3, 0.7, 1.0, 0.0, 0.0, 0.0, 0.15, 6.0)
+    assert v_dot == pytest.approx(0.3) and rate == pytest.approx(0.7)
+    # Starting from sideways with a forward demand, the wheel turns toward straight.
+    _, rate = vectoring(0.5, 0.0, 0.0, HALF_PI, 0.0, 1.5, 0.15, 6.0)
+    assert rate < 0.0
 
 
 def test_support_posture_only_from_standstill_and_ignores_motion():
@@ -78,7 +86,8 @@ def test_support_posture_only_from_standstill_and_ignores_motion():
 
 def test_rider_inputs_map_to_steering_drive_and_brake():
     c = DriveConfig()
-    assert inputs.front_steer_from_grip(1.0, c) == pytest.approx(c.front_steer_max_rad)
+    assert inputs.front_steer_from_grip(1.0, c) == pytest.approx(c.front_steer_gain_rad)
+    assert inputs.front_steer_from_grip(50.0, c) == pytest.approx(c.front_steer_max_rad)
     assert inputs.front_steer_from_grip(-5.0, c) == pytest.approx(-c.front_steer_max_rad)
     assert inputs.rider_drive_torque(0.5, 1.0, c) == pytest.approx(0.5 * c.tau_rider_max_nm)
     assert inputs.rider_drive_torque(-1.0, 2.0, c) == pytest.approx(-c.tau_brake_max_nm * math.tanh(20.0))

@@ -38,5 +38,7 @@ def robot_geometry(model: mujoco.MjModel, table: TableI | None = None) -> RobotG
         l_w_m=t.l_w_m,
         forelimb=fore,
         hindlimb=hind,
+        m_lateral_rear_kg=t.m_lateral_rear_kg,
+        m_forward_kg=t.m_forward_kg,
         outrigger_rad=t.outrigger_angle_rad,
     )

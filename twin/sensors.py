@@ -30,8 +30,8 @@ class SensorConfig:
 
     Defaults: a good MEMS IMU (0.0005 rad attitude noise, 0.002 rad/s gyro
     noise), 14-bit motor encoders (0.0004 rad), a wheel speed from encoder
-    differences (0.01 rad/s), grip-bar sensors at 1 % of full scale, and 2 ms
-    of latency on every channel (a 500 Hz bus). Bias defaults to zero.
+    differences (0.01 rad/s), grip-bar sensors at 1 % of full scale, and one
+    control period of latency on every channel (2 ms at 500 Hz). Bias defaults to zero.
     """
 
     imu_roll_noise_rad: float = 0.0005
@@ -41,7 +41,7 @@ class SensorConfig:
     encoder_noise_rad: float = 0.0004
     wheel_speed_noise_rps: float = 0.01
     grip_noise: float = 0.01
-    latency_steps: int = 2
+    latency_steps: int = 1  # in control ticks
 
     @staticmethod
     def ideal() -> "SensorConfig":
@@ -64,47 +64,42 @@ class SensorLayer:
         self.model = model
         self.config = config
         self.rng = np.random.default_rng(seed)
-        self._adr = {}
-        for name in ["imu_quat", "imu_gyro", "front_steer_pos", "rear_steer_pos", "rear_wheel_vel"] + [
-            f"{j}_pos" for j in LIMB_AND_NECK_JOINTS
-        ]:
-            s = model.sensor(name)
-            self._adr[name] = (int(s.adr[0]), int(s.dim[0]))
+        adr = lambda name: int(model.sensor(name).adr[0])  # noqa: E731
+        self._quat = adr("imu_quat")
+        self._gyro = adr("imu_gyro")
+        self._front = adr("front_steer_pos")
+        self._rear = adr("rear_steer_pos")
+        self._wheel = adr("rear_wheel_vel")
+        self._joints = [(j, adr(f"{j}_pos")) for j in LIMB_AND_NECK_JOINTS]
         self._queue: collections.deque = collections.deque(maxlen=config.latency_steps + 1)
 
     def reset(self) -> None:
         self._queue.clear()
 
-    def _read(self, data: mujoco.MjData, name: str) -> np.ndarray:
-        adr, dim = self._adr[name]
-        return data.sensordata[adr:adr + dim].copy()
-
     def measure(self, data: mujoco.MjData, grip_steer: float, grip_pull: float) -> Sensors:
-        """Sample now; return the sample of `latency_steps` ago (the oldest while filling)."""
-        c, rng = self.config, self.rng
-        quat = self._read(data, "imu_quat")
-        droll = c.imu_roll_bias_rad + (rng.normal(0.0, c.imu_roll_noise_rad) if c.imu_roll_noise_rad else 0.0)
+        """Sample now; return the sample of `latency_steps` calls ago (the oldest while filling)."""
+        c = self.config
+        sd = data.sensordata
+        # One draw per sample for every channel: [roll, gyro x3, encoders x14, wheel, grip x2].
+        n = self.rng.standard_normal(21)
+        q = self._quat
+        quat = np.array(sd[q:q + 4])
+        droll = c.imu_roll_bias_rad + c.imu_roll_noise_rad * n[0]
         if droll:
             quat = _quat_mul(quat, np.array([math.cos(droll / 2), math.sin(droll / 2), 0.0, 0.0]))
-        gyro = self._read(data, "imu_gyro") + c.gyro_bias_rps
-        if c.gyro_noise_rps:
-            gyro = gyro + rng.normal(0.0, c.gyro_noise_rps, 3)
+        g = self._gyro
+        gyro = np.array(sd[g:g + 3]) + c.gyro_bias_rps + c.gyro_noise_rps * n[1:4]
         enc = c.encoder_noise_rad
-        noise = (lambda: rng.normal(0.0, enc)) if enc else (lambda: 0.0)
-        joints = {j: float(self._read(data, f"{j}_pos")[0]) + noise() for j in LIMB_AND_NECK_JOINTS}
-        wheel = float(self._read(data, "rear_wheel_vel")[0])
-        if c.wheel_speed_noise_rps:
-            wheel += rng.normal(0.0, c.wheel_speed_noise_rps)
-        gn = (lambda: rng.normal(0.0, c.grip_noise)) if c.grip_noise else (lambda: 0.0)
+        joints = {name: float(sd[a]) + enc * float(n[6 + i]) for i, (name, a) in enumerate(self._joints)}
         sample = Sensors(
             imu_quat_wxyz=quat,
             imu_gyro_rps=gyro,
-            front_steer_rad=float(self._read(data, "front_steer_pos")[0]) + noise(),
-            rear_steer_rad=float(self._read(data, "rear_steer_pos")[0]) + noise(),
-            rear_wheel_rps=wheel,
+            front_steer_rad=float(sd[self._front]) + enc * float(n[4]),
+            rear_steer_rad=float(sd[self._rear]) + enc * float(n[5]),
+            rear_wheel_rps=float(sd[self._wheel]) + c.wheel_speed_noise_rps * float(n[18]),
             joint_pos_rad=joints,
-            grip_steer=max(-1.0, min(1.0, grip_steer + gn())) if grip_steer or c.grip_noise else 0.0,
-            grip_pull=max(-1.0, min(1.0, grip_pull + gn())) if grip_pull or c.grip_noise else 0.0,
+            grip_steer=max(-1.0, min(1.0, grip_steer + c.grip_noise * float(n[19]))),
+            grip_pull=max(-1.0, min(1.0, grip_pull + c.grip_noise * float(n[20]))),
         )
         self._queue.append(sample)
         return self._queue[0]

@@ -6,8 +6,9 @@
     tw.set_rider(lean_rad=0.0, throttle=0.3, steer=0.0)
     state = tw.step(duration_s=2.0)
 
-Rates: physics at 1 kHz (model timestep), balance control at every physics
-step (1 kHz), limbs and neck at 200 Hz (control.config.GaitConfig.limb_rate_hz).
+Rates: physics at 1 kHz (model timestep), balance control and sensor sampling
+at 500 Hz (control.config.ControlConfig.balance_rate_hz, 1 kHz possible),
+limbs and neck at 200 Hz (control.config.GaitConfig.limb_rate_hz).
 The controller sees only `twin.sensors.SensorLayer` output.
 """
 
@@ -89,12 +90,15 @@ class Twin:
         self.geometry = robot_geometry(self.model, self.table1)
         self.control_config = (control or ControlConfig()).replace(vef_enabled=bool(vef))
         self.sensor_config = sensors or SensorConfig()
+        # Balance control at balance_rate_hz (500 Hz default), physics at 1 kHz.
+        self.control_decimation = max(1, int(round(1.0 / (self.control_config.balance_rate_hz * self.model.opt.timestep))))
+        self.control_dt_s = self.control_decimation * self.model.opt.timestep
         self.controller = Controller(self.geometry, self.control_config, rider_present=self.rider_present)
         self.sensors = SensorLayer(self.model, self.sensor_config, seed)
         m = self.model
         self._act = {m.actuator(i).name: i for i in range(m.nu)}
         self._torso = m.body("torso").id
-        self._outriggers = {m.geom("outrigger_left").id, m.geom("outrigger_right").id}
+        self._outrigger_ids = (m.geom("outrigger_left").id, m.geom("outrigger_right").id)
         self._joint_names = [m.joint(i).name for i in range(m.njnt) if m.jnt_type[i] == mujoco.mjtJoint.mjJNT_HINGE]
         self._joint_qadr = {n: int(m.joint(n).qposadr[0]) for n in self._joint_names}
         self.reset()
@@ -114,6 +118,7 @@ class Twin:
         self._push_force = np.zeros(3)
         self._push_until_s = -1.0
         self.seq = 0
+        self._tick = 0
         self.outrigger_events = 0
         self._outrigger_contact = False
         self.events: list = []
@@ -178,19 +183,22 @@ class Twin:
     def _physics_step(self) -> None:
         d = self.data
         d.xfrc_applied[self._torso, :3] = self._push_force if d.time < self._push_until_s else 0.0
-        r = self.rider_input
-        s = self.sensors.measure(d, r.steer, r.throttle)
-        cmd = self.controller.step(s, self.remote, self.model.opt.timestep, self.support_requested)
-        self._apply(cmd)
+        if self._tick % self.control_decimation == 0:
+            r = self.rider_input
+            s = self.sensors.measure(d, r.steer, r.throttle)
+            cmd = self.controller.step(s, self.remote, self.control_dt_s, self.support_requested)
+            self._apply(cmd)
+            self._check_contacts()  # at the control rate: an outrigger touch lasts far longer
+        self._tick += 1
         mujoco.mj_step(self.model, d)
-        self._check_contacts()
 
     def _check_contacts(self) -> None:
         d = self.data
         touching = False
+        ids = self._outrigger_ids
         for i in range(d.ncon):
             c = d.contact[i]
-            if c.geom1 in self._outriggers or c.geom2 in self._outriggers:
+            if c.geom1 in ids or c.geom2 in ids:
                 touching = True
                 break
         if touching and not self._outrigger_contact:

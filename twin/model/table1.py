@@ -40,6 +40,10 @@ class TableI:
         l_eq_m: equivalent pendulum length of the E2PMD-LIP.
         omega_rps: E2PMD-LIP natural frequency omega.
         outrigger_angle_rad: roll at which an outrigger touches the ground.
+        m_lateral_rear_kg: effective mass seen by a lateral force at the rear
+            contact when the body turns about the front contact:
+            I_z,front / L^2 + J_rear / R_r^2 (J: wheel spin inertia).
+        m_forward_kg: effective mass seen by the drive along x: m + J_f/R_f^2 + J_r/R_r^2.
         l_h_m: per limb, height of the shoulder / hip above the ground (l_h_j).
         l_w_m: lateral offset of the shoulders / hips from the centre plane (l_w).
         rider_present: whether the rider is in the model.
@@ -60,6 +64,8 @@ class TableI:
     l_eq_m: float
     omega_rps: float
     outrigger_angle_rad: float
+    m_lateral_rear_kg: float
+    m_forward_kg: float
     l_h_m: dict
     l_w_m: float
     rider_present: bool
@@ -78,18 +84,39 @@ class TableI:
 def roll_inertia_about(model: mujoco.MjModel, data: mujoco.MjData, root: int, point: np.ndarray) -> float:
     """Roll (x-axis) inertia of body `root`'s subtree about a point, kg m^2."""
     total = 0.0
-    for b in range(model.nbody):
-        # Is b in the subtree of root?
-        a = b
-        while a != root and a != 0:
-            a = model.body_parentid[a]
-        if a != root:
-            continue
+    for b in _subtree(model, root):
         rot = data.ximat[b].reshape(3, 3)
         inertia_world = rot @ np.diag(model.body_inertia[b]) @ rot.T
         r = data.xipos[b] - point
         total += inertia_world[0, 0] + model.body_mass[b] * (r[1] ** 2 + r[2] ** 2)
     return float(total)
+
+
+def yaw_inertia_about(model: mujoco.MjModel, data: mujoco.MjData, root: int, point: np.ndarray) -> float:
+    """Yaw (z-axis) inertia of body `root`'s subtree about a vertical axis through a point, kg m^2."""
+    total = 0.0
+    for b in _subtree(model, root):
+        rot = data.ximat[b].reshape(3, 3)
+        inertia_world = rot @ np.diag(model.body_inertia[b]) @ rot.T
+        r = data.xipos[b] - point
+        total += inertia_world[2, 2] + model.body_mass[b] * (r[0] ** 2 + r[1] ** 2)
+    return float(total)
+
+
+def _subtree(model: mujoco.MjModel, root: int) -> list:
+    out = []
+    for b in range(model.nbody):
+        a = b
+        while a not in (root, 0):
+            a = model.body_parentid[a]
+        if a == root:
+            out.append(b)
+    return out
+
+
+def _spin_inertia(model: mujoco.MjModel, body: str) -> float:
+    """Inertia of a wheel about its axle (the body's y axis, a principal axis here)."""
+    return float(model.body_inertia[model.body(body).id][1])
 
 
 def _tyre(model: mujoco.MjModel, name: str) -> tuple[float, float]:
@@ -137,6 +164,10 @@ def table1(model: mujoco.MjModel) -> TableI:
     l_eq = (i_x + m * h * h) / (m * h)
     omega = math.sqrt(g / l_eq)
     l_h = {j: float(data.xpos[model.body(_LIMB_ROOT_BODY[j]).id][2]) for j in LIMBS}
+    front_contact = np.array([x_front, 0.0, 0.0])
+    i_z_front = yaw_inertia_about(model, data, torso, front_contact)
+    j_f, j_r = _spin_inertia(model, "front_wheel"), _spin_inertia(model, "rear_wheel")
+    l = x_front - x_rear
     l_w = abs(float(data.xpos[model.body("lf_upper").id][1]))
     return TableI(
         m_kg=m,
@@ -154,6 +185,8 @@ def table1(model: mujoco.MjModel) -> TableI:
         l_eq_m=l_eq,
         omega_rps=omega,
         outrigger_angle_rad=outrigger_angle(model, data, r_s_r),
+        m_lateral_rear_kg=i_z_front / l**2 + j_r / r_r**2,
+        m_forward_kg=m + j_f / r_f**2 + j_r / r_r**2,
         l_h_m=l_h,
         l_w_m=l_w,
         rider_present=model.nbody > 0 and _has_body(model, "rider"),
@@ -184,6 +217,8 @@ REASONS = {
     "omega_rps": "sqrt(g / l_eq): E2PMD-LIP natural frequency",
     "outrigger_angle_rad": "paper: outriggers keep abs(phi_b) <= 0.088 rad",
     "pole_zero_speed_mps": "L_f omega, Eq. (K_P) pole-zero cancellation; must exceed 2.2 m/s",
+    "m_lateral_rear_kg": "I_z about the front contact / L^2 + J_r/R_r^2: maps u to the drive torque",
+    "m_forward_kg": "m + wheel spin inertias / R^2: maps a forward acceleration to the drive torque",
 }
 SYMBOLS = {
     "m_kg": ("m", "kg"), "h_m": ("h", "m"), "i_x_kgm2": ("I_x", "kg m^2"), "g_mps2": ("g", "m/s^2"),
@@ -191,6 +226,7 @@ SYMBOLS = {
     "theta_cr_rad": ("theta_cr", "rad"), "l_m": ("L", "m"), "l_f_m": ("L_f", "m"), "l_r_m": ("L_r", "m"),
     "l_eq_m": ("l_eq", "m"), "omega_rps": ("omega", "rad/s"), "outrigger_angle_rad": ("phi_out", "rad"),
     "pole_zero_speed_mps": ("L_f omega", "m/s"),
+    "m_lateral_rear_kg": ("m_y,rear", "kg"), "m_forward_kg": ("m_x", "kg"),
 }
 
 
