@@ -46,8 +46,9 @@
         <position kp="2000" kv="80" forcerange="-350 350"/>
       </default>
       <default class="neck">
+        <!-- Stiff: the 20 kg head and neck hang 0.45 m ahead of the pitch axis. -->
         <joint damping="2" armature="0.05"/>
-        <position kp="800" kv="40" forcerange="-150 150"/>
+        <position kp="5000" kv="120" forcerange="-200 200"/>
       </default>
       <default class="wheel">
         <joint damping="0.05" armature="0.02"/>

@@ -1,0 +1,39 @@
+"""`twin-scenario NAME`: run a scenario faster than real time, print metrics, write plots."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import time
+from pathlib import Path
+
+from twin.scenarios.library import SCENARIOS, run_scenario
+from twin.scenarios.plots import write_plots
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(prog="twin-scenario", description=__doc__)
+    parser.add_argument("name", choices=sorted(SCENARIOS) + ["all"])
+    parser.add_argument("--out", type=Path, default=Path("scenario-output"), help="folder for the PNG plots")
+    parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--no-plots", action="store_true")
+    args = parser.parse_args(argv)
+    names = sorted(SCENARIOS) if args.name == "all" else [args.name]
+    ok = True
+    for name in names:
+        t0 = time.perf_counter()
+        result = run_scenario(name, seed=args.seed)
+        wall = time.perf_counter() - t0
+        line = result.summary()
+        line["wall_s"] = round(wall, 3)
+        line["sim_s"] = round(float(result.series["t"][-1]), 3)
+        if not args.no_plots:
+            line["plots"] = [str(p) for p in write_plots(result, args.out)]
+        print(json.dumps(line, default=str), flush=True)
+        ok = ok and result.passed
+    return 0 if ok else 1
+
+
+if __name__ == "__main__":
+    sys.exit(main())
