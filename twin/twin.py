@@ -29,12 +29,14 @@ from twin.model.table1 import table1
 from twin.sensors import SensorConfig, SensorLayer
 from twin.state import STATE_SCHEMA_VERSION
 
-LEAN_RANGE_RAD = (-0.3, 0.3)  # the rider_lean joint's range
-UNIT_RANGE = (-1.0, 1.0)
-P1YD_RANGE_M = (-0.08, 0.08)
-PUSH_FORCE_MAX_N = 2000.0
-PUSH_DURATION_RANGE_S = (0.001, 1.0)
-STEP_DURATION_MAX_S = 600.0
+from twin.limits import (  # noqa: E402
+    LEAN_RANGE_RAD,
+    P1YD_RANGE_M,
+    PUSH_DURATION_RANGE_S,
+    PUSH_FORCE_MAX_N,
+    STEP_DURATION_MAX_S,
+    UNIT_RANGE,
+)
 
 
 def _check(name: str, value, lo: float, hi: float) -> float:

@@ -1,0 +1,45 @@
+"""`python -m twin`: the headless twin process on Zenoh."""
+
+from __future__ import annotations
+
+import argparse
+import logging
+import signal
+import sys
+
+from twin.bus import DEFAULT_ENDPOINT, DEFAULT_PREFIX, STATE_RATE_HZ
+
+
+def main(argv: list[str] | None = None) -> int:
+    p = argparse.ArgumentParser(prog="python -m twin", description=__doc__)
+    p.add_argument("--endpoint", default=DEFAULT_ENDPOINT, help="Zenoh listen endpoint (loopback only)")
+    p.add_argument("--prefix", default=DEFAULT_PREFIX, help="key expression prefix")
+    p.add_argument("--speed", type=float, default=1.0, help="simulated seconds per wall second")
+    p.add_argument("--rate", type=float, default=STATE_RATE_HZ, help="state publish rate, Hz")
+    p.add_argument("--riderless", action="store_true", help="start without a rider")
+    p.add_argument("--terrain", default="flat", choices=["flat", "cable_ramp"])
+    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--no-vef", action="store_true", help="run without the VEF loop")
+    args = p.parse_args(argv)
+    logging.basicConfig(level=logging.INFO, format="twin: %(message)s")
+    from twin.service import TwinService
+
+    try:
+        service = TwinService(args.endpoint, args.prefix, args.speed, args.rate, not args.riderless, args.terrain, args.seed, not args.no_vef)
+    except ValueError as exc:
+        print(f"twin: {exc}", file=sys.stderr)
+        return 2
+    stop = lambda *_: service.stop_event.set()  # noqa: E731
+    signal.signal(signal.SIGTERM, stop)
+    signal.signal(signal.SIGINT, stop)
+    print(f"twin: listening on {args.endpoint}, publishing {service.topics.state} at {args.rate:g} Hz, speed {args.speed:g}", flush=True)
+    try:
+        service.run()
+    finally:
+        service.close()
+    print("twin: stopped", flush=True)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,97 @@
+"""Command payloads (pydantic), shared by the twin process (Zenoh) and the API server (REST).
+
+Every numeric field has a range (twin/limits.py); booleans and strings are not
+numbers; unknown fields are errors, so that a typo is rejected rather than
+silently ignored.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Annotated, Literal, Optional
+
+from pydantic import BaseModel, BeforeValidator, ConfigDict, Field, StrictBool
+
+from twin.limits import LEAN_RANGE_RAD, P1YD_RANGE_M, PUSH_DURATION_RANGE_S, PUSH_FORCE_MAX_N, UNIT_RANGE
+
+SCHEMA_VERSION = 1
+
+
+def _number(value):
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        raise ValueError(f"must be a number, got {type(value).__name__}")
+    if not math.isfinite(value):
+        raise ValueError("must be finite")
+    return float(value)
+
+
+def Number(lo: float, hi: float, description: str):  # noqa: N802 - a type factory
+    return Annotated[float, BeforeValidator(_number), Field(ge=lo, le=hi, description=description)]
+
+
+class _Command(BaseModel):
+    model_config = ConfigDict(extra="forbid")
+    schema_: Optional[Literal[1]] = Field(default=None, alias="schema", description="payload schema version (1)")
+
+
+class RiderCommand(_Command):
+    """The rider: lean (rad, + toward +y), grip pull/push and steering torque (normalised)."""
+
+    lean_rad: Number(*LEAN_RANGE_RAD, "rider lean relative to the seat, rad, + toward +y (left)") = 0.0
+    throttle: Number(*UNIT_RANGE, "grip bar: + pulled (drive), - pushed (brake)") = 0.0
+    steer: Number(*UNIT_RANGE, "grip-bar steering torque, + to the left") = 0.0
+
+
+class RemoteCommand(_Command):
+    """The wireless controller of the riderless robot."""
+
+    p1yd_m: Number(*P1YD_RANGE_M, "desired P1y, m") = 0.0
+    throttle: Number(*UNIT_RANGE, "speed request, 1.0 = 1.5 m/s") = 0.0
+    steer: Number(*UNIT_RANGE, "front steering, + to the left") = 0.0
+    enabled: StrictBool = False
+
+
+class PushCommand(_Command):
+    """An external force on the trunk, world frame."""
+
+    force_n: Annotated[
+        list[Number(-PUSH_FORCE_MAX_N, PUSH_FORCE_MAX_N, "force component, N")],
+        Field(min_length=3, max_length=3, description="[fx, fy, fz] in N, world frame"),
+    ] = [0.0, 300.0, 0.0]
+    duration_s: Number(*PUSH_DURATION_RANGE_S, "how long, s") = 0.1
+
+
+class ResetCommand(_Command):
+    """Reset to standstill; optionally switch rider present / riderless."""
+
+    rider: Optional[StrictBool] = None
+
+
+class SupportCommand(_Command):
+    enabled: StrictBool = True
+
+
+class SimCommand(_Command):
+    """koraidon/cmd/sim: one action with its fields."""
+
+    action: Literal["reset", "pause", "resume", "push", "support"]
+    rider: Optional[StrictBool] = None  # reset
+    force_n: Optional[list] = None  # push
+    duration_s: Optional[float] = None  # push
+    enabled: Optional[StrictBool] = None  # support
+
+    def push(self) -> PushCommand:
+        fields = {k: v for k, v in (("force_n", self.force_n), ("duration_s", self.duration_s)) if v is not None}
+        return PushCommand(**fields)
+
+
+def error_text(exc: Exception) -> str:
+    """A short human-readable reason from a pydantic ValidationError (or any exception)."""
+    errors = getattr(exc, "errors", None)
+    if callable(errors):
+        parts = []
+        for e in errors():
+            loc = ".".join(str(x) for x in e.get("loc", ()))
+            parts.append(f"{loc}: {e.get('msg')}" if loc else str(e.get("msg")))
+        return "; ".join(parts)
+    return str(exc)

@@ -1,0 +1,214 @@
+"""The twin process: `Twin` paced to wall time, talking only Zenoh (the design card's headless process).
+
+Publishes `<prefix>/state` at `rate_hz` (100 Hz), `<prefix>/events`; listens to
+`<prefix>/cmd/{rider,remote,sim}`; answers `<prefix>/model`; holds the
+liveliness token `<prefix>/alive/twin`. A command that fails validation is
+rejected with an event saying why; the loop never stops on input.
+
+Commands are a dead-man's handle: a rider or remote command that asks for
+anything (throttle, steer, lean, P1yd) must be refreshed within 0.5 s, or the
+watchdog returns it to neutral (throttle 0, steer 0, lean 0, P1yd 0: the
+robot brakes to standstill and keeps its balance) and says so on events.
+"""
+
+from __future__ import annotations
+
+import json
+import logging
+import queue
+import threading
+import time
+
+import zenoh
+from pydantic import ValidationError
+
+from twin.bus import DEFAULT_ENDPOINT, DEFAULT_PREFIX, STATE_RATE_HZ, Topics, encode, zenoh_config
+from twin.commands import SCHEMA_VERSION, RemoteCommand, RiderCommand, SimCommand, error_text
+from twin.limits import COMMAND_MAX_BYTES
+from twin.model_export import export_model
+from twin.twin import Twin
+
+log = logging.getLogger("twin.service")
+WATCHDOG_S = 0.5
+
+
+class TwinService:
+    def __init__(
+        self,
+        endpoint: str = DEFAULT_ENDPOINT,
+        prefix: str = DEFAULT_PREFIX,
+        speed: float = 1.0,
+        rate_hz: float = STATE_RATE_HZ,
+        rider: bool = True,
+        terrain: str = "flat",
+        seed: int = 0,
+        vef: bool = True,
+    ) -> None:
+        if not (0.05 <= speed <= 100.0):
+            raise ValueError("speed must be in [0.05, 100]")
+        if not (10.0 <= rate_hz <= 1000.0):
+            raise ValueError("rate_hz must be in [10, 1000]")
+        self.topics = Topics(prefix)
+        self.speed = speed
+        self.dt_s = 1.0 / rate_hz
+        self.terrain, self.seed, self.vef = terrain, seed, vef
+        self._build_twin(rider)
+        self.paused = False
+        self._commands: queue.SimpleQueue = queue.SimpleQueue()
+        self._last_active = {"rider": None, "remote": None}  # wall time of the last non-neutral command
+        self.stop_event = threading.Event()
+        self.session = zenoh.open(zenoh_config(listen=[endpoint]))
+        self._pub_state = self.session.declare_publisher(self.topics.state)
+        self._pub_events = self.session.declare_publisher(self.topics.events)
+        self._sub = self.session.declare_subscriber(self.topics.cmd_any, self._on_command)
+        self._queryable = self.session.declare_queryable(self.topics.model, self._on_model_query)
+        self._token = self.session.liveliness().declare_token(self.topics.alive_twin)
+        self.stats = {"published": 0, "late_ticks": 0, "rejected": 0, "rtf": 0.0}
+
+    # -- twin -----------------------------------------------------------------------------
+    def _build_twin(self, rider: bool) -> None:
+        self.twin = Twin(rider=rider, vef=self.vef, terrain=self.terrain, seed=self.seed)
+        self._model_payload = encode(export_model(self.twin.model))
+
+    # -- Zenoh callbacks: never block, never call Zenoh (shared/notes/PITFALLS.md) ----------
+    def _on_command(self, sample) -> None:
+        self._commands.put((str(sample.key_expr), sample.payload.to_bytes(), time.monotonic()))
+
+    def _on_model_query(self, query) -> None:
+        query.reply(self.topics.model, self._model_payload)
+
+    # -- events ---------------------------------------------------------------------------
+    def event(self, kind: str, **fields) -> None:
+        payload = {"schema": SCHEMA_VERSION, "type": kind, "t": float(self.twin.data.time), "wall_time": time.time()}
+        payload.update(fields)
+        self._pub_events.put(encode(payload))
+        if kind in ("rejected", "watchdog", "nonfinite_reset"):
+            log.info("event %s", payload)
+
+    def _reject(self, key: str, reason: str) -> None:
+        self.stats["rejected"] += 1
+        self.event("rejected", topic=key, reason=reason)
+
+    # -- commands -------------------------------------------------------------------------
+    def _handle(self, key: str, raw: bytes, received: float) -> None:
+        if len(raw) > COMMAND_MAX_BYTES:
+            return self._reject(key, f"payload of {len(raw)} bytes exceeds {COMMAND_MAX_BYTES}")
+        try:
+            data = json.loads(raw)
+        except (ValueError, UnicodeDecodeError) as exc:
+            return self._reject(key, f"malformed JSON: {exc}")
+        if not isinstance(data, dict):
+            return self._reject(key, f"payload must be a JSON object, got {type(data).__name__}")
+        try:
+            if key == self.topics.cmd_rider:
+                cmd = RiderCommand.model_validate(data)
+                self.twin.set_rider(lean_rad=cmd.lean_rad, throttle=cmd.throttle, steer=cmd.steer)
+                active = bool(cmd.lean_rad or cmd.throttle or cmd.steer)
+                self._last_active["rider"] = received if active else None
+            elif key == self.topics.cmd_remote:
+                cmd = RemoteCommand.model_validate(data)
+                self.twin.set_remote(p1yd_m=cmd.p1yd_m, throttle=cmd.throttle, steer=cmd.steer, enabled=cmd.enabled)
+                active = bool(cmd.p1yd_m or cmd.throttle or cmd.steer)
+                self._last_active["remote"] = received if active else None
+            elif key == self.topics.cmd_sim:
+                self._sim(SimCommand.model_validate(data))
+            else:
+                return self._reject(key, "unknown command topic")
+        except ValidationError as exc:
+            return self._reject(key, error_text(exc))
+        except ValueError as exc:
+            return self._reject(key, str(exc))
+
+    def _sim(self, cmd: SimCommand) -> None:
+        if cmd.action == "reset":
+            if cmd.rider is not None and cmd.rider != self.twin.rider_present:
+                self._build_twin(cmd.rider)
+            else:
+                self.twin.reset()
+            self._last_active = {"rider": None, "remote": None}
+            self.event("reset", rider=self.twin.rider_present)
+        elif cmd.action == "pause":
+            self.paused = True
+            self.event("paused")
+        elif cmd.action == "resume":
+            self.paused = False
+            self.event("resumed")
+        elif cmd.action == "push":
+            push = cmd.push()
+            self.twin.push(push.force_n, push.duration_s)
+            self.event("push", force_n=push.force_n, duration_s=push.duration_s)
+        elif cmd.action == "support":
+            enabled = True if cmd.enabled is None else cmd.enabled
+            self.twin.set_support(enabled)
+            self.event("support", enabled=enabled)
+
+    def _watchdogs(self, now: float) -> None:
+        for source, last in self._last_active.items():
+            if last is not None and now - last > WATCHDOG_S:
+                self._last_active[source] = None
+                if source == "rider" and self.twin.rider_present:
+                    self.twin.set_rider(0.0, 0.0, 0.0)
+                elif source == "remote":
+                    self.twin.set_remote(0.0, 0.0, 0.0, enabled=self.twin.remote.enabled and not self.twin.rider_present)
+                self.event("watchdog", source=source, reason=f"no {source} command for {WATCHDOG_S} s: throttle, steer, lean and P1yd set to 0")
+
+    # -- loop -----------------------------------------------------------------------------
+    def publish_state(self, state: dict) -> None:
+        state["paused"] = self.paused
+        state["speed"] = self.speed
+        state["rtf"] = self.stats["rtf"]
+        state["wall_time"] = time.time()
+        self._pub_state.put(encode(state))
+        self.stats["published"] += 1
+
+    def run(self, duration_s: float | None = None) -> None:
+        """Run until stop_event (or duration_s of wall time)."""
+        self.event("started", rider=self.twin.rider_present, speed=self.speed)
+        wall0 = time.monotonic()
+        tick = 0
+        rtf_wall, rtf_sim = wall0, self.twin.data.time
+        while not self.stop_event.is_set():
+            now = time.monotonic()
+            if duration_s is not None and now - wall0 >= duration_s:
+                break
+            while True:
+                try:
+                    key, raw, received = self._commands.get_nowait()
+                except queue.Empty:
+                    break
+                try:
+                    self._handle(key, raw, received)
+                except Exception as exc:  # never let input stop the loop
+                    log.exception("command handling failed")
+                    self._reject(key, f"internal error: {exc}")
+            self._watchdogs(now)
+            if not self.paused:
+                state = self.twin.step(self.dt_s)
+            else:
+                state = self.twin.state()
+            for ev in self.twin.drain_events():
+                kind = ev.pop("type")
+                ev.pop("t", None)
+                self.event(kind, **ev)
+            self.publish_state(state)
+            if now - rtf_wall >= 1.0:
+                self.stats["rtf"] = (self.twin.data.time - rtf_sim) / (now - rtf_wall)
+                rtf_wall, rtf_sim = now, self.twin.data.time
+            tick += 1
+            target = wall0 + tick * self.dt_s / self.speed
+            delay = target - time.monotonic()
+            if delay > 0:
+                time.sleep(delay)
+            elif delay < -0.2:  # too far behind: drop the backlog rather than run in a burst
+                self.stats["late_ticks"] += 1
+                wall0 += -delay
+            if self.paused:
+                rtf_sim = self.twin.data.time
+
+    def close(self) -> None:
+        for handle in (self._token, self._queryable, self._sub, self._pub_state, self._pub_events):
+            try:
+                handle.undeclare()
+            except Exception:  # already gone at interpreter exit
+                pass
+        self.session.close()
