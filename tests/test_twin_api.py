@@ -147,3 +147,14 @@ def test_sensor_noise_bias_and_latency_are_applied():
     p1y = biased.controller.telemetry()["p1y_m"]
     assert p1y == pytest.approx(-biased.table1.l_eq_m * math.sin(0.01), rel=0.05)
     assert biased.sensors._queue.maxlen == 4
+
+
+def test_a_non_finite_simulation_state_resets_to_standstill_with_an_event():
+    t = Twin()
+    t.set_rider(throttle=0.5)
+    t.step(1.0)
+    t.data.qvel[0] = float("nan")  # what a physics blow-up would leave
+    s = t.step(0.01)
+    assert s["mode"] == "standstill" and s["t"] < 0.1
+    assert all(math.isfinite(x) for x in s["base"]["pos_m"])
+    assert any(e["type"] == "nonfinite_reset" for e in t.drain_events())

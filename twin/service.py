@@ -7,8 +7,10 @@ rejected with an event saying why; the loop never stops on input.
 
 Commands are a dead-man's handle: a rider or remote command that asks for
 anything (throttle, steer, lean, P1yd) must be refreshed within 0.5 s, or the
-watchdog returns it to neutral (throttle 0, steer 0, lean 0, P1yd 0: the
-robot brakes to standstill and keeps its balance) and says so on events.
+watchdog returns it to neutral (steer 0, lean 0, P1yd 0, and throttle 0 after
+a brake: the rider's grip is pushed at WATCHDOG_BRAKE until V_ox is under
+0.05 m/s; the remote's speed request of 0 brakes by itself), so the robot
+brakes to standstill and keeps its balance, and says so on events.
 """
 
 from __future__ import annotations
@@ -30,6 +32,7 @@ from twin.twin import Twin
 
 log = logging.getLogger("twin.service")
 WATCHDOG_S = 0.5
+WATCHDOG_BRAKE = -0.5  # grip push while the watchdog stops a riding robot
 
 
 class TwinService:
@@ -56,6 +59,7 @@ class TwinService:
         self.paused = False
         self._commands: queue.SimpleQueue = queue.SimpleQueue()
         self._last_active = {"rider": None, "remote": None}  # wall time of the last non-neutral command
+        self._safe_stop = False  # the watchdog is braking the rider's robot to a stop
         self.stop_event = threading.Event()
         self.session = zenoh.open(zenoh_config(listen=[endpoint]))
         self._pub_state = self.session.declare_publisher(self.topics.state)
@@ -105,6 +109,7 @@ class TwinService:
                 self.twin.set_rider(lean_rad=cmd.lean_rad, throttle=cmd.throttle, steer=cmd.steer)
                 active = bool(cmd.lean_rad or cmd.throttle or cmd.steer)
                 self._last_active["rider"] = received if active else None
+                self._safe_stop = False
             elif key == self.topics.cmd_remote:
                 cmd = RemoteCommand.model_validate(data)
                 self.twin.set_remote(p1yd_m=cmd.p1yd_m, throttle=cmd.throttle, steer=cmd.steer, enabled=cmd.enabled)
@@ -126,6 +131,7 @@ class TwinService:
             else:
                 self.twin.reset()
             self._last_active = {"rider": None, "remote": None}
+            self._safe_stop = False
             self.event("reset", rider=self.twin.rider_present)
         elif cmd.action == "pause":
             self.paused = True
@@ -148,9 +154,19 @@ class TwinService:
                 self._last_active[source] = None
                 if source == "rider" and self.twin.rider_present:
                     self.twin.set_rider(0.0, 0.0, 0.0)
+                    self._safe_stop = True
                 elif source == "remote":
                     self.twin.set_remote(0.0, 0.0, 0.0, enabled=self.twin.remote.enabled and not self.twin.rider_present)
                 self.event("watchdog", source=source, reason=f"no {source} command for {WATCHDOG_S} s: throttle, steer, lean and P1yd set to 0")
+
+    def _brake_to_stop(self, state: dict) -> None:
+        if not self._safe_stop or not self.twin.rider_present:
+            self._safe_stop = False
+            return
+        moving = state["v_ox_mps"] > 0.05
+        self.twin.set_rider(0.0, WATCHDOG_BRAKE if moving else 0.0, 0.0)
+        if not moving:
+            self._safe_stop = False
 
     # -- loop -----------------------------------------------------------------------------
     def publish_state(self, state: dict) -> None:
@@ -184,6 +200,7 @@ class TwinService:
             self._watchdogs(now)
             if not self.paused:
                 state = self.twin.step(self.dt_s)
+                self._brake_to_stop(state)
             else:
                 state = self.twin.state()
             for ev in self.twin.drain_events():

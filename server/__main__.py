@@ -1,0 +1,44 @@
+"""`python -m server` (what `make run` starts): the whole service on 127.0.0.1."""
+
+from __future__ import annotations
+
+import argparse
+import signal
+import sys
+
+from twin.bus import DEFAULT_ENDPOINT, DEFAULT_PREFIX
+
+
+def main(argv: list[str] | None = None) -> int:
+    p = argparse.ArgumentParser(prog="python -m server", description=__doc__)
+    p.add_argument("--host", default="127.0.0.1", help="API and dashboard address")
+    p.add_argument("--port", type=int, default=8000)
+    p.add_argument("--viewer-host", default="127.0.0.1")
+    p.add_argument("--viewer-port", type=int, default=8080)
+    p.add_argument("--endpoint", default=DEFAULT_ENDPOINT, help="the twin's Zenoh endpoint (loopback)")
+    p.add_argument("--prefix", default=DEFAULT_PREFIX)
+    p.add_argument("--speed", type=float, default=1.0, help="simulated seconds per wall second")
+    p.add_argument("--riderless", action="store_true")
+    p.add_argument("--token", default=None, help="required when --host is not loopback (or $KORAIDON_TOKEN)")
+    p.add_argument("--no-viewer", action="store_true", help="do not start the 3D view")
+    args = p.parse_args(argv)
+    from server.api import resolve_token
+    from twin.bus import check_loopback_endpoint
+
+    args.token = resolve_token(args.host, args.token)
+    check_loopback_endpoint(args.endpoint)
+    from server.launcher import Launcher, build_children
+
+    launcher = Launcher(build_children(args), args.endpoint, args.prefix)
+    stop = lambda *_: launcher.stop_event.set()  # noqa: E731
+    signal.signal(signal.SIGINT, stop)
+    signal.signal(signal.SIGTERM, stop)
+    print(f"Koraidon twin service\n  dashboard and API: http://{args.host}:{args.port}/  (OpenAPI docs: /docs)\n"
+          f"  3D view:           http://{args.viewer_host}:{args.viewer_port}/ (the real port is printed by the viewer)\n"
+          f"  Zenoh:             {args.endpoint}, topics {args.prefix}/state, {args.prefix}/cmd/*, {args.prefix}/events\n"
+          "  Ctrl-C stops everything.", flush=True)
+    return launcher.run()
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,57 @@
+"""`python -m server.api`: the FastAPI server alone (uvicorn), a Zenoh client of the twin."""
+
+from __future__ import annotations
+
+import argparse
+import ipaddress
+import os
+import sys
+
+import uvicorn
+
+from twin.bus import DEFAULT_ENDPOINT, DEFAULT_PREFIX
+
+TOKEN_ENV = "KORAIDON_TOKEN"
+
+
+def is_loopback(host: str) -> bool:
+    if host == "localhost":
+        return True
+    try:
+        return ipaddress.ip_address(host).is_loopback
+    except ValueError:
+        return False
+
+
+def resolve_token(host: str, token: str | None) -> str | None:
+    """Loopback needs no token; any other address refuses to start without one."""
+    token = token or os.environ.get(TOKEN_ENV) or None
+    if not is_loopback(host) and not token:
+        raise SystemExit(f"refusing to bind {host}: not loopback, and no token (--token or ${TOKEN_ENV})")
+    return token
+
+
+def main(argv: list[str] | None = None) -> int:
+    p = argparse.ArgumentParser(prog="python -m server.api", description=__doc__)
+    p.add_argument("--host", default="127.0.0.1")
+    p.add_argument("--port", type=int, default=8000)
+    p.add_argument("--endpoint", default=DEFAULT_ENDPOINT, help="the twin's Zenoh endpoint")
+    p.add_argument("--prefix", default=DEFAULT_PREFIX)
+    p.add_argument("--token", default=None, help=f"required on command endpoints and the WebSocket (or ${TOKEN_ENV})")
+    args = p.parse_args(argv)
+    token = resolve_token(args.host, args.token)
+    from server.app import create_app
+    from server.bridge import ZenohBridge
+
+    bridge = ZenohBridge(args.endpoint, args.prefix)
+    app = create_app(bridge, token)
+    print(f"api: http://{args.host}:{args.port}  (docs: /docs)", flush=True)
+    try:
+        uvicorn.run(app, host=args.host, port=args.port, log_level="warning", ws="websockets-sansio")
+    finally:
+        bridge.close()
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

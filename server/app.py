@@ -1,0 +1,204 @@
+"""The FastAPI app: REST and WebSocket over the twin's Zenoh topics, and the dashboard page."""
+
+from __future__ import annotations
+
+import asyncio
+import hmac
+import json
+from pathlib import Path
+from typing import Literal, Optional
+
+from fastapi import Depends, FastAPI, HTTPException, Query, Request, WebSocket, WebSocketDisconnect
+from fastapi.exceptions import RequestValidationError
+from fastapi.responses import JSONResponse, RedirectResponse
+from fastapi.staticfiles import StaticFiles
+from pydantic import BaseModel
+
+from server.bridge import ZenohBridge
+from twin.commands import PushCommand, RemoteCommand, ResetCommand, RiderCommand, SupportCommand, error_text
+from twin.limits import LEAN_RANGE_RAD, P1YD_RANGE_M, PUSH_DURATION_RANGE_S, PUSH_FORCE_MAX_N, UNIT_RANGE
+
+STATIC_DIR = Path(__file__).resolve().parents[1] / "web_panels" / "static"
+WS_RATE_RANGE_HZ = (1.0, 100.0)
+
+
+class Health(BaseModel):
+    twin: Literal["online", "offline"]
+    state_age_s: Optional[float]
+    viewer_url: Optional[str] = None
+    paused: Optional[bool] = None
+    rider_present: Optional[bool] = None
+
+
+class Accepted(BaseModel):
+    accepted: bool = True
+    topic: str
+    command: dict
+
+
+class Limits(BaseModel):
+    lean_rad: tuple[float, float] = LEAN_RANGE_RAD
+    throttle: tuple[float, float] = UNIT_RANGE
+    steer: tuple[float, float] = UNIT_RANGE
+    p1yd_m: tuple[float, float] = P1YD_RANGE_M
+    push_force_max_n: float = PUSH_FORCE_MAX_N
+    push_duration_s: tuple[float, float] = PUSH_DURATION_RANGE_S
+    ws_rate_hz: tuple[float, float] = WS_RATE_RANGE_HZ
+    watchdog_s: float = 0.5
+
+
+def create_app(bridge: ZenohBridge, token: str | None = None) -> FastAPI:
+    app = FastAPI(
+        title="Koraidon twin API",
+        version="1",
+        description="Drive the simulated rideable two-wheeled quadruped robot. Commands are a dead-man's "
+        "handle: resend rider/remote commands at 2 Hz or more, or the twin's 0.5 s watchdog returns them to neutral.",
+    )
+    topics = bridge.topics
+
+    def check_token(request: Request) -> None:
+        if token is None:
+            return
+        got = request.headers.get("authorization", "").removeprefix("Bearer ").strip() or request.headers.get("x-koraidon-token", "")
+        if not hmac.compare_digest(got.encode(), token.encode()):
+            raise HTTPException(401, "missing or wrong token (Authorization: Bearer <token>)")
+
+    def require_online() -> dict:
+        state = bridge.state()
+        if not bridge.online() or state is None:
+            raise HTTPException(503, "twin offline: no live twin on Zenoh (is `python -m twin` running?)")
+        return state
+
+    @app.exception_handler(RequestValidationError)
+    async def _validation(request: Request, exc: RequestValidationError):
+        return JSONResponse(status_code=422, content={"detail": error_text(exc), "errors": json.loads(json.dumps(exc.errors(), default=str))})
+
+    @app.get("/api/health", response_model=Health, tags=["status"])
+    def health() -> Health:
+        """Online when the twin's liveliness token is up and its last state is under 1 s old."""
+        state = bridge.state()
+        online = bridge.online()
+        return Health(
+            twin="online" if online else "offline",
+            state_age_s=bridge.state_age_s(),
+            viewer_url=bridge.viewer_url(),
+            paused=state.get("paused") if state else None,
+            rider_present=state["rider"]["present"] if state else None,
+        )
+
+    @app.get("/api/state", tags=["status"])
+    def state() -> dict:
+        """The latest state published on `koraidon/state` (fields: twin/README.md)."""
+        return require_online()
+
+    @app.get("/api/limits", response_model=Limits, tags=["status"])
+    def limits() -> Limits:
+        """The accepted range of every command field."""
+        return Limits()
+
+    @app.get("/api/events", tags=["status"])
+    def events(after_seq: int = Query(0, ge=0), limit: int = Query(100, ge=1, le=500)) -> list:
+        """Recent events (mode / gait changes, outrigger contacts, rejected commands, watchdog)."""
+        return bridge.recent_events(after_seq, limit)
+
+    def _send(key: str, payload: dict) -> Accepted:
+        bridge.put(key, payload)
+        return Accepted(topic=key, command=payload)
+
+    @app.post("/api/rider", response_model=Accepted, tags=["commands"], dependencies=[Depends(check_token)])
+    def rider(cmd: RiderCommand) -> Accepted:
+        """Rider lean (rad), throttle and steer ([-1, 1]). Resend at >= 2 Hz while held."""
+        state = require_online()
+        if not state["rider"]["present"]:
+            raise HTTPException(409, "the twin is riderless: use /api/remote, or reset with a rider")
+        return _send(topics.cmd_rider, cmd.model_dump(exclude={"schema_"}))
+
+    @app.post("/api/remote", response_model=Accepted, tags=["commands"], dependencies=[Depends(check_token)])
+    def remote(cmd: RemoteCommand) -> Accepted:
+        """Wireless controller of the riderless robot: P1yd (m), throttle, steer, enabled."""
+        state = require_online()
+        if cmd.enabled and state["rider"]["present"]:
+            raise HTTPException(409, "a rider is on the robot: the wireless controller drives the riderless robot only")
+        return _send(topics.cmd_remote, cmd.model_dump(exclude={"schema_"}))
+
+    @app.post("/api/sim/reset", response_model=Accepted, tags=["sim"], dependencies=[Depends(check_token)])
+    def reset(cmd: Optional[ResetCommand] = None) -> Accepted:
+        """Back to standstill; `{"rider": false}` switches to the riderless robot (and true back)."""
+        require_online()
+        payload = {"action": "reset"}
+        if cmd is not None and cmd.rider is not None:
+            payload["rider"] = cmd.rider
+        return _send(topics.cmd_sim, payload)
+
+    @app.post("/api/sim/pause", response_model=Accepted, tags=["sim"], dependencies=[Depends(check_token)])
+    def pause() -> Accepted:
+        require_online()
+        return _send(topics.cmd_sim, {"action": "pause"})
+
+    @app.post("/api/sim/resume", response_model=Accepted, tags=["sim"], dependencies=[Depends(check_token)])
+    def resume() -> Accepted:
+        require_online()
+        return _send(topics.cmd_sim, {"action": "resume"})
+
+    @app.post("/api/sim/push", response_model=Accepted, tags=["sim"], dependencies=[Depends(check_token)])
+    def push(cmd: PushCommand) -> Accepted:
+        """A force on the trunk (N, world frame) for duration_s; each component and the norm at most 2000 N."""
+        require_online()
+        if sum(f * f for f in cmd.force_n) ** 0.5 > PUSH_FORCE_MAX_N:
+            raise HTTPException(422, f"force_n: the norm must be at most {PUSH_FORCE_MAX_N} N")
+        return _send(topics.cmd_sim, {"action": "push", "force_n": cmd.force_n, "duration_s": cmd.duration_s})
+
+    @app.post("/api/sim/support", response_model=Accepted, tags=["sim"], dependencies=[Depends(check_token)])
+    def support(cmd: SupportCommand) -> Accepted:
+        """Support posture (limbs to the ground) for mounting and dismounting, at standstill."""
+        require_online()
+        return _send(topics.cmd_sim, {"action": "support", "enabled": cmd.enabled})
+
+    @app.websocket("/ws/state")
+    async def ws_state(ws: WebSocket, rate_hz: float = 30.0, token_q: Optional[str] = Query(None, alias="token")):
+        """Streams the latest state at rate_hz (1-100, default 30). Send {"rate_hz": x} to change it."""
+        # Accept first, then close with a reason, so that a browser can tell the user why.
+        await ws.accept()
+        if token is not None and not (token_q and hmac.compare_digest(token_q.encode(), token.encode())):
+            await ws.close(code=1008, reason="missing or wrong token")
+            return
+        if not (WS_RATE_RANGE_HZ[0] <= rate_hz <= WS_RATE_RANGE_HZ[1]):
+            await ws.close(code=1008, reason=f"rate_hz must be in {WS_RATE_RANGE_HZ}")
+            return
+        rate = {"hz": rate_hz}
+
+        async def reader():
+            while True:
+                msg = await ws.receive_text()
+                try:
+                    hz = float(json.loads(msg).get("rate_hz"))
+                    if WS_RATE_RANGE_HZ[0] <= hz <= WS_RATE_RANGE_HZ[1]:
+                        rate["hz"] = hz
+                        continue
+                    err = f"rate_hz must be in {WS_RATE_RANGE_HZ}"
+                except (ValueError, TypeError, AttributeError):
+                    err = 'send {"rate_hz": <number>}'
+                await ws.send_text(json.dumps({"error": err}))
+
+        task = asyncio.create_task(reader())
+        last = None
+        try:
+            while not task.done():
+                raw = bridge.state_raw()
+                if raw is not None and raw is not last:
+                    await ws.send_text(raw.decode())
+                    last = raw
+                await asyncio.sleep(1.0 / rate["hz"])
+        except (WebSocketDisconnect, RuntimeError):
+            pass
+        finally:
+            task.cancel()
+
+    if STATIC_DIR.is_dir():
+        app.mount("/static", StaticFiles(directory=STATIC_DIR), name="static")
+
+        @app.get("/", include_in_schema=False)
+        def index():
+            return RedirectResponse("/static/index.html")
+
+    return app

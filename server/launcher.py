@@ -1,0 +1,135 @@
+"""One launcher for the whole service: the twin, the API server and the 3D view as child processes.
+
+Prints the URLs, restarts a child that dies (with a backoff, and an event on
+`<prefix>/events`), and on Ctrl-C or SIGTERM stops every child within 5 s.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import importlib.util
+import json
+import os
+import signal
+import subprocess
+import sys
+import threading
+import time
+
+import zenoh
+
+from twin.bus import DEFAULT_ENDPOINT, DEFAULT_PREFIX, Topics, encode, zenoh_config
+
+STOP_GRACE_S = 3.5  # SIGTERM, then SIGKILL: all children gone well within 5 s
+BACKOFF_S = (0.5, 1.0, 2.0, 4.0, 8.0)
+HEALTHY_AFTER_S = 10.0  # a child that ran this long starts its backoff over
+
+
+@dataclasses.dataclass
+class Child:
+    name: str
+    argv: list
+    proc: subprocess.Popen | None = None
+    started: float = 0.0
+    restarts: int = 0
+    backoff_index: int = 0
+    next_start: float = 0.0
+
+
+class Launcher:
+    def __init__(self, children: list[Child], endpoint: str, prefix: str) -> None:
+        self.children = children
+        self.stop_event = threading.Event()
+        self.topics = Topics(prefix)
+        self.urls: dict[str, str] = {}
+        self._session = zenoh.open(zenoh_config(connect=[endpoint]))
+        self._lock = threading.Lock()
+
+    def event(self, kind: str, **fields) -> None:
+        payload = {"schema": 1, "type": kind, "source": "launcher", "wall_time": time.time(), **fields}
+        print(f"launcher: {kind} {json.dumps(fields)}", flush=True)
+        try:
+            self._session.put(self.topics.events, encode(payload))
+        except Exception:
+            pass
+
+    def _pump(self, child: Child, proc: subprocess.Popen) -> None:
+        for line in proc.stdout:
+            text = line.rstrip()
+            with self._lock:
+                print(f"[{child.name}] {text}", flush=True)
+            if text.startswith("viewer: http://"):
+                self.urls["viewer"] = text.split()[1]
+
+    def _start(self, child: Child) -> None:
+        env = dict(os.environ, PYTHONUNBUFFERED="1")
+        child.proc = subprocess.Popen(
+            child.argv, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, env=env, start_new_session=True
+        )
+        child.started = time.monotonic()
+        threading.Thread(target=self._pump, args=(child, child.proc), daemon=True).start()
+
+    def run(self) -> int:
+        for c in self.children:
+            self._start(c)
+        while not self.stop_event.wait(0.1):
+            now = time.monotonic()
+            for c in self.children:
+                if c.proc is not None and c.proc.poll() is not None:
+                    code = c.proc.returncode
+                    ran = now - c.started
+                    if ran >= HEALTHY_AFTER_S:
+                        c.backoff_index = 0
+                    delay = BACKOFF_S[min(c.backoff_index, len(BACKOFF_S) - 1)]
+                    c.backoff_index += 1
+                    c.proc = None
+                    c.next_start = now + delay
+                    self.event("child_exited", child=c.name, exit_code=code, restart_in_s=delay)
+                elif c.proc is None and now >= c.next_start:
+                    c.restarts += 1
+                    self._start(c)
+                    self.event("child_restarted", child=c.name, restarts=c.restarts)
+        return self.shutdown()
+
+    def shutdown(self) -> int:
+        live = [c.proc for c in self.children if c.proc is not None and c.proc.poll() is None]
+        for p in live:
+            try:
+                os.killpg(p.pid, signal.SIGTERM)
+            except ProcessLookupError:
+                pass
+        deadline = time.monotonic() + STOP_GRACE_S
+        for p in live:
+            try:
+                p.wait(timeout=max(0.0, deadline - time.monotonic()))
+            except subprocess.TimeoutExpired:
+                pass
+        for p in live:
+            if p.poll() is None:
+                try:
+                    os.killpg(p.pid, signal.SIGKILL)
+                except ProcessLookupError:
+                    pass
+                p.wait()
+        try:
+            self._session.close()
+        except Exception:
+            pass
+        print("launcher: all children stopped", flush=True)
+        return 0
+
+
+def build_children(args) -> list[Child]:
+    py = sys.executable
+    twin = [py, "-m", "twin", "--endpoint", args.endpoint, "--prefix", args.prefix, "--speed", str(args.speed)]
+    if args.riderless:
+        twin.append("--riderless")
+    api = [py, "-m", "server.api", "--host", args.host, "--port", str(args.port), "--endpoint", args.endpoint, "--prefix", args.prefix]
+    if args.token:
+        api += ["--token", args.token]
+    children = [Child("twin", twin), Child("api", api)]
+    if not args.no_viewer and importlib.util.find_spec("web_panels.viewer") is not None:
+        viewer = [py, "-m", "web_panels.viewer", "--host", args.viewer_host, "--port", str(args.viewer_port),
+                  "--endpoint", args.endpoint, "--prefix", args.prefix]
+        children.append(Child("viewer", viewer))
+    return children

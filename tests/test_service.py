@@ -1,0 +1,274 @@
+"""The service end to end: real launcher, twin process, uvicorn server and Zenoh sessions on loopback."""
+
+from __future__ import annotations
+
+import asyncio
+import json
+import math
+import subprocess
+import sys
+import time
+
+import httpx
+import pytest
+import websockets
+import zenoh
+
+from tests.service_harness import REPO, Service, events_since, free_port, last_event_seq
+from twin.bus import Topics, zenoh_config
+
+
+@pytest.fixture(scope="module")
+def service():
+    s = Service()
+    try:
+        s.wait_online()
+        yield s
+    finally:
+        took = s.stop()
+        assert took < 5.0, f"launcher took {took:.1f} s to stop:\n{s.logs()}"
+
+
+def _wait(pred, timeout_s: float, step_s: float = 0.05):
+    deadline = time.monotonic() + timeout_s
+    while time.monotonic() < deadline:
+        value = pred()
+        if value:
+            return value
+        time.sleep(step_s)
+    return pred()
+
+
+def test_health_reports_online_with_a_fresh_state(service):
+    h = service.client.get("/api/health").json()
+    assert h["twin"] == "online" and 0 <= h["state_age_s"] < 1.0
+    s = service.state()
+    assert s["schema"] == 1 and s["mode"] == "standstill"
+    assert service.client.get("/docs").status_code == 200
+    assert "/api/rider" in service.client.get("/openapi.json").json()["paths"]
+
+
+def test_rest_drives_the_robot_then_stops_it(service):
+    service.client.post("/api/sim/reset")
+    _wait(lambda: service.state()["t"] < 1.0, 3.0)
+    service.stream("/api/rider", {"throttle": 0.6}, seconds=3.5)
+    s = service.state()
+    assert s["mode"] == "locomotion", s["mode"]
+    assert s["v_ox_mps"] > 0.8
+    v_running = s["v_ox_mps"]
+    service.stream("/api/rider", {"throttle": -0.8}, seconds=2.0)
+    assert service.state()["v_ox_mps"] < v_running - 0.5
+    ok = _wait(lambda: service.state()["mode"] == "standstill", 8.0)
+    assert ok, service.state()["mode"]
+
+
+def test_push_at_standstill_makes_the_roll_react(service):
+    service.client.post("/api/sim/reset")
+    _wait(lambda: service.state()["t"] < 1.0, 3.0)
+    time.sleep(0.5)
+    r = service.client.post("/api/sim/push", json={"force_n": [0, 600, 0], "duration_s": 0.2})
+    assert r.status_code == 200, r.text
+    peak = 0.0
+    end = time.monotonic() + 1.0
+    while time.monotonic() < end:
+        peak = max(peak, abs(service.state()["roll_rad"]))
+        time.sleep(0.01)
+    assert peak > 1e-3
+    assert service.state()["outrigger_events"] == 0
+
+
+def test_websocket_streams_the_state_at_the_requested_rate(service):
+    async def collect(rate_hz, seconds):
+        url = f"ws://127.0.0.1:{service.port}/ws/state?rate_hz={rate_hz}"
+        n, seqs = 0, []
+        async with websockets.connect(url) as ws:
+            end = time.monotonic() + seconds
+            while time.monotonic() < end:
+                msg = json.loads(await asyncio.wait_for(ws.recv(), timeout=2))
+                seqs.append(msg["seq"])
+                n += 1
+        return n, seqs
+
+    n30, seqs = asyncio.run(collect(30, 2.0))
+    assert 40 <= n30 <= 66, n30  # ~30 Hz
+    assert seqs == sorted(seqs)
+    n10, _ = asyncio.run(collect(10, 2.0))
+    assert 14 <= n10 <= 24, n10
+
+    async def bad_rate():
+        async with websockets.connect(f"ws://127.0.0.1:{service.port}/ws/state?rate_hz=5000") as ws:
+            await ws.recv()
+
+    with pytest.raises(websockets.exceptions.ConnectionClosed) as info:
+        asyncio.run(bad_rate())
+    assert info.value.rcvd.code == 1008
+
+
+def test_a_zenoh_client_commands_the_twin_and_reads_its_state(service):
+    topics = Topics(service.prefix)
+    session = zenoh.open(zenoh_config(connect=[service.endpoint]))
+    states = []
+    sub = session.declare_subscriber(topics.state, lambda s: states.append(json.loads(s.payload.to_bytes())))
+    try:
+        assert _wait(lambda: len(states) > 5, 5.0)
+        t0 = time.monotonic()
+        while time.monotonic() - t0 < 1.0:
+            session.put(topics.cmd_rider, json.dumps({"schema": 1, "lean_rad": 0.1, "throttle": 0.0, "steer": 0.0}))
+            time.sleep(0.05)
+        assert _wait(lambda: states[-1]["rider"]["lean_cmd_rad"] == pytest.approx(0.1), 1.0)
+        assert states[-1]["rider"]["lean_rad"] > 0.05  # the rider's body followed
+        n0 = len(states)
+        time.sleep(1.0)
+        assert 80 <= len(states) - n0 <= 120  # published at 100 Hz
+        replies = list(session.get(topics.model, timeout=3.0))
+        model = json.loads(replies[0].ok.payload.to_bytes())
+        assert {g["name"] for g in model["geoms"]} >= {"front_tyre", "rear_tyre", "outrigger_left", "head"}
+    finally:
+        sub.undeclare()
+        session.close()
+        service.client.post("/api/rider", json={})
+
+
+REST_BAD = [
+    ("/api/rider", {"throttle": 2}), ("/api/rider", {"throttle": "full"}), ("/api/rider", {"lean_rad": 1.0}),
+    ("/api/rider", {"steer": None}), ("/api/rider", {"throttle": True}), ("/api/rider", {"brake": 1}),
+    ("/api/rider", [1, 2]), ("/api/rider", "null"), ("/api/remote", {"p1yd_m": 3.0}),
+    ("/api/remote", {"enabled": "yes"}), ("/api/sim/push", {"force_n": [0, 1e7, 0]}),
+    ("/api/sim/push", {"force_n": [0, 1]}), ("/api/sim/push", {"duration_s": 100}),
+    ("/api/sim/push", {"force_n": [1500, 1500, 0]}), ("/api/sim/push", {"force_n": "left"}),
+    ("/api/sim/reset", {"rider": "maybe"}), ("/api/sim/support", {"enabled": 3}),
+    ("/api/rider", {"schema": 7}),
+]
+
+
+def test_bad_rest_commands_get_422_with_a_message_and_change_nothing(service):
+    before = service.state()
+    for path, body in REST_BAD:
+        r = service.client.post(path, content=body if isinstance(body, str) else json.dumps(body),
+                                headers={"content-type": "application/json"})
+        assert r.status_code == 422, (path, body, r.status_code, r.text)
+        assert isinstance(r.json()["detail"], str) and r.json()["detail"]
+    r = service.client.post("/api/rider", content=b"{not json", headers={"content-type": "application/json"})
+    assert r.status_code == 422
+    after = service.state()
+    assert after["t"] > before["t"]  # still advancing
+    assert after["rider"]["throttle"] == 0.0
+
+
+ZENOH_BAD = [
+    ("cmd/rider", b"{not json"), ("cmd/rider", b"[]"), ("cmd/rider", b'"text"'), ("cmd/rider", b'{"throttle": 5}'),
+    ("cmd/rider", b'{"throttle": NaN}'), ("cmd/rider", b'{"lean_rad": "left"}'), ("cmd/rider", b'{"x": 1}'),
+    ("cmd/rider", b'{"schema": 9}'), ("cmd/remote", b'{"p1yd_m": 1}'), ("cmd/remote", b'{"enabled": 1}'),
+    ("cmd/remote", b'{"enabled": true}'), ("cmd/sim", b'{"action": "explode"}'), ("cmd/sim", b"{}"),
+    ("cmd/sim", b'{"action": "push", "force_n": [0, 99999, 0]}'), ("cmd/sim", b'{"action": "push", "duration_s": -1}'),
+    ("cmd/sim", b'{"action": "reset", "rider": "no"}'), ("cmd/sim", b'{"action": "push", "force_n": [1, 2]}'),
+    ("cmd/rider", b"\xff\xfe\x00"), ("cmd/rider", b'{"throttle": 1e999}'), ("cmd/rider", b"{" + b" " * 5000 + b"}"),
+    ("cmd/unknown", b"{}"),
+]
+
+
+def test_bad_zenoh_commands_are_rejected_with_events_and_the_sim_keeps_running(service):
+    topics = Topics(service.prefix)
+    session = zenoh.open(zenoh_config(connect=[service.endpoint]))
+    events = []
+    sub = session.declare_subscriber(topics.events, lambda s: events.append(json.loads(s.payload.to_bytes())))
+    try:
+        time.sleep(0.5)
+        t_before = service.state()["t"]
+        for suffix, raw in ZENOH_BAD:
+            session.put(f"{service.prefix}/{suffix}", raw)
+            time.sleep(0.02)
+        _wait(lambda: sum(e["type"] == "rejected" for e in events) >= len(ZENOH_BAD), 3.0)
+        rejected = [e for e in events if e["type"] == "rejected"]
+        assert len(rejected) == len(ZENOH_BAD), [e.get("reason") for e in rejected]
+        assert all(e["reason"] for e in rejected)
+        assert any("exceeds" in e["reason"] for e in rejected)
+        assert any("malformed JSON" in e["reason"] for e in rejected)
+        s = service.state()
+        assert s["t"] > t_before and all(math.isfinite(s[k]) for k in ("roll_rad", "v_ox_mps"))
+        assert s["rider"]["throttle"] == 0.0
+    finally:
+        sub.undeclare()
+        session.close()
+
+
+def test_watchdog_brakes_when_the_throttle_stream_stops(service):
+    service.client.post("/api/sim/reset")
+    _wait(lambda: service.state()["t"] < 1.0, 3.0)
+    seq = last_event_seq(service)
+    service.stream("/api/rider", {"throttle": 0.6}, seconds=3.0)
+    assert service.state()["v_ox_mps"] > 0.7
+    time.sleep(1.0)  # the page "died"
+    dog = [e for e in events_since(service, seq) if e["type"] == "watchdog"]
+    assert dog and dog[0]["source"] == "rider"
+    assert service.state()["rider"]["throttle"] <= 0.0  # braking, never driving
+    assert _wait(lambda: service.state()["mode"] == "standstill", 15.0)
+    assert service.state()["rider"]["throttle"] == 0.0
+    assert service.state()["outrigger_events"] == 0
+
+
+def test_killing_the_api_leaves_the_twin_running_and_the_launcher_restores_it(service):
+    topics = Topics(service.prefix)
+    session = zenoh.open(zenoh_config(connect=[service.endpoint]))
+    states = []
+    sub = session.declare_subscriber(topics.state, lambda s: states.append(1))
+    try:
+        api = service.child("server.api")
+        api.kill()
+        time.sleep(0.3)
+        n0 = len(states)
+        time.sleep(0.5)
+        assert len(states) - n0 > 30  # the twin kept publishing
+        assert _wait(lambda: _health(service) == "online", 20.0), service.logs()
+        assert "child_restarted" in service.logs()
+    finally:
+        sub.undeclare()
+        session.close()
+
+
+def _health(service):
+    try:
+        return service.client.get("/api/health", timeout=1.0).json()["twin"]
+    except httpx.HTTPError:
+        return None
+
+
+def test_killing_the_twin_shows_offline_within_1s_and_it_recovers(service):
+    twin = service.child(" -m twin")
+    twin.kill()
+    t0 = time.monotonic()
+    assert _wait(lambda: _health(service) == "offline", 1.5, 0.02)
+    assert time.monotonic() - t0 <= 1.0 + 0.1
+    r = service.client.post("/api/rider", json={"throttle": 0.1})
+    assert r.status_code == 503 and "offline" in r.json()["detail"]
+    assert _wait(lambda: _health(service) == "online", 30.0), service.logs()
+
+
+def test_a_non_loopback_bind_needs_a_token():
+    out = subprocess.run([sys.executable, "-m", "server.api", "--host", "0.0.0.0", "--port", str(free_port())],
+                         cwd=REPO, capture_output=True, text=True, timeout=30, env={"PATH": "/usr/bin:/bin"})
+    assert out.returncode != 0 and "token" in (out.stderr + out.stdout)
+    out = subprocess.run([sys.executable, "-m", "server", "--host", "0.0.0.0", "--no-viewer"],
+                         cwd=REPO, capture_output=True, text=True, timeout=30, env={"PATH": "/usr/bin:/bin"})
+    assert out.returncode != 0 and "token" in (out.stderr + out.stdout)
+
+
+def test_with_a_token_every_command_endpoint_and_the_websocket_check_it():
+    s = Service(extra=["--token", "s3cret"])
+    try:
+        s.wait_online()
+        for path in ("/api/rider", "/api/remote", "/api/sim/reset", "/api/sim/pause", "/api/sim/resume", "/api/sim/push", "/api/sim/support"):
+            body = {} if path != "/api/sim/support" else {"enabled": False}
+            assert s.client.post(path, json=body).status_code == 401, path
+        ok = s.client.post("/api/rider", json={}, headers={"Authorization": "Bearer s3cret"})
+        assert ok.status_code == 200
+
+        async def ws(url):
+            async with websockets.connect(url) as w:
+                return json.loads(await asyncio.wait_for(w.recv(), 3))
+
+        with pytest.raises(websockets.exceptions.ConnectionClosed):
+            asyncio.run(ws(f"ws://127.0.0.1:{s.port}/ws/state"))
+        assert asyncio.run(ws(f"ws://127.0.0.1:{s.port}/ws/state?token=s3cret"))["schema"] == 1
+    finally:
+        assert s.stop() < 5.0
