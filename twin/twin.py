@@ -127,6 +127,7 @@ class Twin:
         self._last_mode = self.controller.mode
         self._last_gait = self.controller.cpg.gait
         self._apply(self.controller.step(self.sensors.measure(self.data, 0.0, 0.0), self.remote, self.model.opt.timestep))
+        self._bad_warnings = self._bad_state_warnings()
         return self.state()
 
     def set_rider(self, lean_rad: float = 0.0, throttle: float = 0.0, steer: float = 0.0) -> None:
@@ -214,12 +215,19 @@ class Twin:
         n = int(round(dur / self.model.opt.timestep))
         for _ in range(n):
             self._physics_step()
-        if not (np.all(np.isfinite(self.data.qpos)) and np.all(np.isfinite(self.data.qvel))):
+        # MuJoCo resets the data itself on a bad qpos/qvel/qacc (and counts a warning);
+        # either way the twin goes back to a clean standstill and says so.
+        bad = self._bad_state_warnings()
+        if bad != self._bad_warnings or not (np.all(np.isfinite(self.data.qpos)) and np.all(np.isfinite(self.data.qvel))):
             self.reset()
             self.events.append({"type": "nonfinite_reset", "t": 0.0})
         self._note_changes()
         self.seq += 1
         return self.state()
+
+    def _bad_state_warnings(self) -> int:
+        w = self.data.warning
+        return int(sum(w[int(k)].number for k in (mujoco.mjtWarning.mjWARN_BADQPOS, mujoco.mjtWarning.mjWARN_BADQVEL, mujoco.mjtWarning.mjWARN_BADQACC)))
 
     def _note_changes(self) -> None:
         mode, gait = self.controller.mode, self.controller.cpg.gait
