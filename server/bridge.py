@@ -9,7 +9,7 @@ import time
 
 import zenoh
 
-from twin.bus import DEFAULT_ENDPOINT, DEFAULT_PREFIX, Topics, encode, zenoh_config
+from twin.bus import DEFAULT_ENDPOINT, DEFAULT_PREFIX, BackgroundSession, Topics, encode, zenoh_config
 
 ONLINE_MAX_STATE_AGE_S = 1.0
 
@@ -27,15 +27,22 @@ class ZenohBridge:
         self._viewer_alive = False
         self.events: collections.deque = collections.deque(maxlen=500)
         self._event_seq = 0
-        self.session = zenoh.open(zenoh_config(connect=[endpoint]))
-        self._subs = [
-            self.session.declare_subscriber(self.topics.state, self._on_state),
-            self.session.declare_subscriber(self.topics.events, self._on_event),
-        ]
-        lv = self.session.liveliness()
-        self._subs.append(lv.declare_subscriber(self.topics.alive_twin, self._on_alive, history=True))
-        self._subs.append(lv.declare_subscriber(self.topics.alive_viewer, self._on_viewer_alive, history=True))
         self._viewer_url: str | None = None
+        self._subs: list = []
+        self._bg = BackgroundSession(zenoh_config(connect=[endpoint]), self._declare)
+
+    def _declare(self, session: zenoh.Session) -> None:
+        lv = session.liveliness()
+        self._subs = [
+            session.declare_subscriber(self.topics.state, self._on_state),
+            session.declare_subscriber(self.topics.events, self._on_event),
+            lv.declare_subscriber(self.topics.alive_twin, self._on_alive, history=True),
+            lv.declare_subscriber(self.topics.alive_viewer, self._on_viewer_alive, history=True),
+        ]
+
+    @property
+    def session(self) -> zenoh.Session | None:
+        return self._bg.session
 
     # -- callbacks ------------------------------------------------------------------------
     def _on_state(self, sample) -> None:
@@ -97,6 +104,8 @@ class ZenohBridge:
                 return None
             if self._viewer_url:
                 return self._viewer_url
+        if self.session is None:
+            return None
         try:
             for reply in self.session.get(self.topics.viewer_info, timeout=0.5):
                 if reply.ok is not None:
@@ -110,6 +119,8 @@ class ZenohBridge:
 
     # -- commands -------------------------------------------------------------------------
     def put(self, key: str, payload: dict) -> None:
+        if self.session is None:
+            raise ConnectionError("no Zenoh session to the twin yet")
         self.session.put(key, encode(payload))
 
     def close(self) -> None:
@@ -118,4 +129,4 @@ class ZenohBridge:
                 s.undeclare()
             except Exception:
                 pass
-        self.session.close()
+        self._bg.close()

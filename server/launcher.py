@@ -16,9 +16,7 @@ import sys
 import threading
 import time
 
-import zenoh
-
-from twin.bus import DEFAULT_ENDPOINT, DEFAULT_PREFIX, Topics, encode, zenoh_config
+from twin.bus import DEFAULT_ENDPOINT, DEFAULT_PREFIX, BackgroundSession, Topics, encode, zenoh_config
 
 STOP_GRACE_S = 3.5  # SIGTERM, then SIGKILL: all children gone well within 5 s
 BACKOFF_S = (0.5, 1.0, 2.0, 4.0, 8.0)
@@ -42,16 +40,17 @@ class Launcher:
         self.stop_event = threading.Event()
         self.topics = Topics(prefix)
         self.urls: dict[str, str] = {}
-        self._session = zenoh.open(zenoh_config(connect=[endpoint]))
+        self._bg = BackgroundSession(zenoh_config(connect=[endpoint]))
         self._lock = threading.Lock()
 
     def event(self, kind: str, **fields) -> None:
         payload = {"schema": 1, "type": kind, "source": "launcher", "wall_time": time.time(), **fields}
         print(f"launcher: {kind} {json.dumps(fields)}", flush=True)
-        try:
-            self._session.put(self.topics.events, encode(payload))
-        except Exception:
-            pass
+        if self._bg.session is not None:
+            try:
+                self._bg.session.put(self.topics.events, encode(payload))
+            except Exception:
+                pass
 
     def _pump(self, child: Child, proc: subprocess.Popen) -> None:
         for line in proc.stdout:
@@ -112,7 +111,7 @@ class Launcher:
                     pass
                 p.wait()
         try:
-            self._session.close()
+            self._bg.close()
         except Exception:
             pass
         print("launcher: all children stopped", flush=True)

@@ -1,14 +1,18 @@
 """The Zenoh contract between the twin and everything that watches or drives it.
 
 No MuJoCo here: the viewer and the API server import this module only.
-Everything stays on loopback: multicast scouting off, the twin listens on
-tcp/127.0.0.1:7447, the others connect to it and listen nowhere.
+Everything stays on loopback: multicast and gossip scouting off. The twin's
+session is a Zenoh *router* listening on tcp/127.0.0.1:7447; the API server,
+the viewer, the launcher and any tool are *clients* that connect to it and
+listen nowhere. (Peers connected to one peer do not route to each other, so
+the viewer's liveliness and queryable would not reach the server.)
 """
 
 from __future__ import annotations
 
 import dataclasses
 import json
+import threading
 
 import zenoh
 
@@ -73,12 +77,18 @@ def check_loopback_endpoint(endpoint: str) -> None:
         raise ValueError(f"Zenoh endpoint {endpoint!r} is not on loopback")
 
 
-def zenoh_config(listen: list[str] | None = None, connect: list[str] | None = None) -> zenoh.Config:
-    """A peer that scouts nothing, listens only where told, and retries its connections quickly."""
+def zenoh_config(listen: list[str] | None = None, connect: list[str] | None = None, mode: str | None = None) -> zenoh.Config:
+    """A session that scouts nothing, listens only where told, and retries its connections quickly.
+
+    Default mode: router when listening (the twin), client when connecting.
+    """
     for e in (listen or []) + (connect or []):
         check_loopback_endpoint(e)
+    mode = mode or ("router" if listen else "client")
+    if mode not in ("router", "client", "peer"):
+        raise ValueError(f"unknown Zenoh mode {mode!r}")
     c = zenoh.Config()
-    c.insert_json5("mode", '"peer"')
+    c.insert_json5("mode", json.dumps(mode))
     c.insert_json5("scouting/multicast/enabled", "false")
     c.insert_json5("scouting/gossip/enabled", "false")
     c.insert_json5("listen/endpoints", json.dumps(listen or []))
@@ -96,3 +106,37 @@ def encode(payload: dict) -> bytes:
 
 def decode(sample) -> str:
     return sample.payload.to_string()
+
+
+class BackgroundSession:
+    """Open a Zenoh session on a thread and call `on_open(session)` once it is up.
+
+    A client's `zenoh.open` blocks until it reaches the router (the twin); the
+    API server and the viewer must serve "twin offline" meanwhile instead of
+    hanging. Once open, Zenoh reconnects by itself when the twin restarts.
+    """
+
+    def __init__(self, config: zenoh.Config, on_open=None) -> None:
+        self.session: zenoh.Session | None = None
+        self._on_open = on_open
+        self._closed = False
+        self._ready = threading.Event()
+        threading.Thread(target=self._open, args=(config,), daemon=True, name="zenoh-open").start()
+
+    def _open(self, config: zenoh.Config) -> None:
+        session = zenoh.open(config)
+        if self._closed:
+            session.close()
+            return
+        if self._on_open is not None:
+            self._on_open(session)
+        self.session = session
+        self._ready.set()
+
+    def wait(self, timeout_s: float | None = None) -> bool:
+        return self._ready.wait(timeout_s)
+
+    def close(self) -> None:
+        self._closed = True
+        if self.session is not None:
+            self.session.close()

@@ -41,7 +41,8 @@ def export_model(model: mujoco.MjModel) -> dict:
         bodies.append({
             "id": b, "name": model.body(b).name, "parent": int(model.body_parentid[b]),
             "pos": [float(x) for x in model.body_pos[b]], "quat_wxyz": [float(x) for x in model.body_quat[b]],
-            "joints": joints,
+            "joints": joints, "mass_kg": float(model.body_mass[b]),
+            "ipos": [float(x) for x in model.body_ipos[b]],
         })
     geoms, meshes = [], {}
     for g in range(model.ngeom):

@@ -1,0 +1,98 @@
+"""The 3D view: scene building without a browser, and the page in a real headless Chromium."""
+
+from __future__ import annotations
+
+import time
+
+import numpy as np
+import pytest
+import viser
+
+from tests.browser import launch_chromium
+from tests.service_harness import Service, free_port
+from twin.model import load_model
+from twin.model_export import export_model
+from twin import Twin
+from web_panels.scene import STANCE_RGB, SWING_RGB, RobotScene, foot_colour, phase_dials_svg
+
+
+@pytest.fixture(scope="module")
+def viser_server():
+    server = viser.ViserServer(host="127.0.0.1", port=free_port(), verbose=False)
+    yield server
+    server.stop()
+
+
+@pytest.mark.parametrize("terrain", ["flat", "cable_ramp"])
+def test_every_geom_of_the_model_gets_a_scene_node(viser_server, terrain):
+    model = export_model(load_model(terrain=terrain))
+    scene = RobotScene(viser_server, model, root=f"/test_{terrain}")
+    assert set(scene.geom_nodes) == {g["id"] for g in model["geoms"]}
+    assert set(scene.body_frames) == {b["id"] for b in model["bodies"][1:]}
+    names = {g["name"] for g in model["geoms"]}
+    assert {"front_tyre", "rear_tyre", "head", "rider_torso", "outrigger_left", "lf_upper", "lh_shank"} <= names
+    scene.remove()
+
+
+def test_scene_update_poses_bodies_like_the_state_says(viser_server):
+    tw = Twin()
+    tw.set_rider(throttle=0.5)
+    state = tw.step(2.0)
+    model = export_model(tw.model)
+    scene = RobotScene(viser_server, model, root="/test_pose")
+    scene.update(state)
+    torso = next(b["id"] for b in model["bodies"] if b["name"] == "torso")
+    assert np.allclose(scene.body_frames[torso].position, state["base"]["pos_m"], atol=1e-6)
+    rear = next(b["id"] for b in model["bodies"] if b["name"] == "rear_wheel")
+    import mujoco
+
+    mujoco.mj_kinematics(tw.model, tw.data)  # xpos is one step old after mj_step
+    assert np.allclose(scene.body_frames[rear].position, tw.data.xpos[rear], atol=1e-6)
+    scene.remove()
+
+
+def test_feet_are_coloured_by_the_stance_flags(viser_server):
+    tw = Twin()
+    state = tw.step(0.1)
+    scene = RobotScene(viser_server, export_model(tw.model), root="/test_feet")
+    for pattern in ((True, False, False, True), (False, True, True, False)):
+        for j, st in zip(("LF", "RF", "LH", "RH"), pattern):
+            state["limbs"][j]["stance"] = st
+        scene.update(state)
+        for j, st in zip(("LF", "RF", "LH", "RH"), pattern):
+            assert tuple(scene.foot_nodes[j].color) == (STANCE_RGB if st else SWING_RGB)
+    assert foot_colour(True) != foot_colour(False)
+    svg = phase_dials_svg(state)
+    assert svg.count("<circle") == 4 and all(j in svg for j in ("LF", "RF", "LH", "RH"))
+    scene.remove()
+
+
+def test_the_view_renders_the_robot_in_headless_chromium(artifacts_dir):
+    service = Service(viewer=True)
+    try:
+        service.wait_online()
+        url = None
+        deadline = time.monotonic() + 30
+        while time.monotonic() < deadline and not url:
+            url = service.client.get("/api/health").json().get("viewer_url")
+            time.sleep(0.2)
+        assert url, service.logs()
+        with launch_chromium() as browser:
+            page = browser.new_page()
+            page.goto(url)
+            page.wait_for_selector("canvas", timeout=30000)
+            page.get_by_text("standstill").first.wait_for(timeout=30000)
+            time.sleep(6.0)  # let the scene arrive and render
+            path = artifacts_dir / "viewer.png"
+            page.screenshot(path=str(path))
+        from PIL import Image
+
+        img = np.asarray(Image.open(path).convert("RGB"))
+        centre = img[200:600, 340:940].reshape(-1, 3) // 16
+        colours = {tuple(c) for c in centre}
+        assert len(colours) > 40, len(colours)  # robot, rider, wheels, shading, grid
+        r, g, b = (img[..., k].astype(int) for k in range(3))
+        red = np.mean((r > g + 60) & (r > b + 60))
+        assert red > 0.01, red  # the red body is on screen
+    finally:
+        assert service.stop() < 5.0

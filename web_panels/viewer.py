@@ -1,0 +1,253 @@
+"""`python -m web_panels.viewer`: the 3D view in viser, fed by the twin's Zenoh topics only.
+
+Gets the geometry from `<prefix>/model`, poses it from `<prefix>/state` at up to
+60 Hz (one `atomic()` block per frame), shows gait phases and balance, and
+sends pause / resume / reset on `<prefix>/cmd/sim`. It imports nothing of the
+simulation, so the same view could face the real robot.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import signal
+import sys
+import threading
+import time
+
+import numpy as np
+import viser
+import zenoh
+
+from twin.bus import DEFAULT_ENDPOINT, DEFAULT_PREFIX, BackgroundSession, Topics, encode, zenoh_config
+from web_panels.scene import RobotScene, phase_dials_svg
+
+FRAME_HZ = 60.0
+DEFAULT_CAMERA_OFFSET = np.array([-2.3, -3.0, 1.3])  # behind-left of the robot, m
+PANEL_HZ = 10.0
+OUTRIGGER_RAD = 0.088
+
+
+class Viewer:
+    def __init__(self, host: str, port: int, endpoint: str, prefix: str) -> None:
+        self.topics = Topics(prefix)
+        self.server = viser.ViserServer(host=host, port=port, label="Koraidon twin", verbose=False)
+        self.port = self.server.get_port()  # viser moves silently when the port is taken
+        self.url = f"http://{host}:{self.port}/"
+        self._lock = threading.Lock()
+        self._latest: bytes | None = None
+        self._alive = False
+        self._model_stale = True
+        self.frames = 0
+        self.fps = 0.0
+        self.scene: RobotScene | None = None
+        self._builds = 0
+        self._camera_offsets: dict = {}
+        self.stop_event = threading.Event()
+        self._handles: list = []
+        self._bg = BackgroundSession(zenoh_config(connect=[endpoint]), self._declare)
+        self._build_gui()
+        self.server.scene.set_up_direction("+z")
+        self.server.scene.add_light_hemisphere("/light", intensity=1.0)
+        self.server.scene.add_light_directional("/sun", intensity=1.5, wxyz=(0.88, 0.28, -0.36, 0.0))
+
+    def _declare(self, session: zenoh.Session) -> None:
+        lv = session.liveliness()
+        self._handles = [
+            session.declare_subscriber(self.topics.state, self._on_state),
+            session.declare_subscriber(self.topics.events, self._on_event),
+            lv.declare_subscriber(self.topics.alive_twin, self._on_alive, history=True),
+            lv.declare_token(self.topics.alive_viewer),
+            session.declare_queryable(self.topics.viewer_info, self._on_info),
+        ]
+
+    @property
+    def session(self) -> zenoh.Session | None:
+        return self._bg.session
+
+    def _send_sim(self, action: str) -> None:
+        if self.session is not None:
+            self.session.put(self.topics.cmd_sim, encode({"action": action}))
+
+    # -- Zenoh callbacks (store only) ------------------------------------------------------
+    def _on_state(self, sample) -> None:
+        with self._lock:
+            self._latest = sample.payload.to_bytes()
+
+    def _on_event(self, sample) -> None:
+        try:
+            ev = json.loads(sample.payload.to_bytes())
+        except ValueError:
+            return
+        if ev.get("type") in ("reset", "started"):
+            self._model_stale = True  # the rider may have been switched
+
+    def _on_alive(self, sample) -> None:
+        alive = sample.kind == zenoh.SampleKind.PUT
+        self._alive = alive
+        if alive:
+            self._model_stale = True
+
+    def _on_info(self, query) -> None:
+        query.reply(self.topics.viewer_info, encode({
+            "url": self.url, "fps": self.fps, "scene_builds": self._builds, "clients": len(self.server.get_clients()),
+        }))
+
+    # -- GUI -------------------------------------------------------------------------------
+    def _build_gui(self) -> None:
+        gui = self.server.gui
+        gui.configure_theme(control_layout="floating", dark_mode=False)
+        self.banner = gui.add_markdown("**Connecting to the twin...**")
+        with gui.add_folder("Gait and balance"):
+            self.status = gui.add_markdown("")
+            self.roll_bar = gui.add_progress_bar(0.0, color="green")
+            self.dials = gui.add_html("")
+        with gui.add_folder("View and simulation"):
+            self.follow = gui.add_checkbox("Follow the robot", initial_value=True, hint="Untick to orbit and zoom freely")
+            reset_view = gui.add_button("Reset view")
+            pause = gui.add_button("Pause / resume")
+            reset = gui.add_button("Reset twin", color="red")
+        self._paused = False
+
+        @reset_view.on_click
+        def _(event) -> None:
+            self._reset_camera(event.client)
+
+        @pause.on_click
+        def _(_event) -> None:
+            self._send_sim("resume" if self._paused else "pause")
+
+        @reset.on_click
+        def _(_event) -> None:
+            self._send_sim("reset")
+
+        @self.server.on_client_connect
+        def _(client) -> None:
+            self._reset_camera(client)
+
+    def _robot_xy(self) -> np.ndarray:
+        with self._lock:
+            raw = self._latest
+        if raw is None:
+            return np.zeros(3)
+        p = json.loads(raw)["base"]["pos_m"]
+        return np.array([p[0], p[1], 0.8])
+
+    def _reset_camera(self, client) -> None:
+        self._place_camera(client, self._robot_xy(), DEFAULT_CAMERA_OFFSET)
+
+    def _place_camera(self, client, target: np.ndarray, offset: np.ndarray) -> None:
+        with client.atomic():
+            client.camera.up_direction = (0.0, 0.0, 1.0)
+            client.camera.look_at = tuple(target)
+            client.camera.position = tuple(target + offset)
+        self._camera_offsets[client.client_id] = np.array(offset, dtype=float)
+
+    def _follow(self, target: np.ndarray) -> None:
+        """Keep each client's camera at its offset from the robot (untick Follow to orbit freely)."""
+        for client in self.server.get_clients().values():
+            self._place_camera(client, target, self._camera_offsets.get(client.client_id, DEFAULT_CAMERA_OFFSET))
+
+    # -- model -----------------------------------------------------------------------------
+    def _fetch_model(self) -> dict | None:
+        if self.session is None:
+            return None
+        try:
+            for reply in self.session.get(self.topics.model, timeout=2.0):
+                if reply.ok is not None:
+                    return json.loads(reply.ok.payload.to_bytes())
+        except Exception:
+            return None
+        return None
+
+    # -- loop ------------------------------------------------------------------------------
+    def run(self) -> None:
+        period = 1.0 / FRAME_HZ
+        next_panel = next_trail = 0.0
+        last_seq = None
+        fps_t0, fps_n = time.monotonic(), 0
+        while not self.stop_event.is_set():
+            t = time.monotonic()
+            if self._alive and self._model_stale:
+                model = self._fetch_model()
+                if model is not None:
+                    self._model_stale = False
+                    if self.scene is None or model != self.scene.model:
+                        # A new root per build: a removed node and its successor never share a name.
+                        self._builds += 1
+                        with self.server.atomic():
+                            if self.scene is not None:
+                                self.scene.remove()
+                            self.scene = RobotScene(self.server, model, root=f"/robot{self._builds}")
+            with self._lock:
+                raw = self._latest
+            online = self._alive and raw is not None
+            if not online:
+                self.banner.content = "### Twin offline\nThe twin process is not running; this view reconnects by itself when it returns."
+            state = json.loads(raw) if raw is not None else None
+            if state is not None and self.scene is not None and state["seq"] != last_seq:
+                last_seq = state["seq"]
+                with self.server.atomic():
+                    self.scene.update(state)
+                    if self.follow.value:
+                        self._follow(np.array(state["base"]["pos_m"][:2] + [0.8]))
+                self.frames += 1
+                fps_n += 1
+                if t >= next_trail:
+                    self.scene.add_trail_point(state)
+                    next_trail = t + 0.2
+            if state is not None and t >= next_panel:
+                self._panel(state, online)
+                next_panel = t + 1.0 / PANEL_HZ
+            if t - fps_t0 >= 1.0:
+                self.fps = fps_n / (t - fps_t0)
+                fps_t0, fps_n = t, 0
+            time.sleep(max(0.0, period - (time.monotonic() - t)))
+
+    def _panel(self, s: dict, online: bool) -> None:
+        self._paused = bool(s.get("paused"))
+        roll = s["roll_rad"]
+        contact = s["outrigger_contact"]
+        if online:
+            paused = "  **(paused)**" if self._paused else ""
+            self.banner.content = f"### {s['mode']} · {s['gait']}{paused}"
+        self.status.content = (
+            f"V_ox **{s['v_ox_mps']:.2f} m/s** · δr **{s['delta_r_rad']:+.2f} rad**  \n"
+            f"φ_b **{roll:+.3f} rad** of ±{OUTRIGGER_RAD} (outrigger){' **CONTACT**' if contact else ''}  \n"
+            f"outrigger contacts since reset: {s['outrigger_events']}"
+        )
+        self.roll_bar.value = float(min(100.0, 100.0 * abs(roll) / OUTRIGGER_RAD))
+        self.roll_bar.color = "red" if contact or abs(roll) > 0.8 * OUTRIGGER_RAD else "green"
+        self.dials.content = phase_dials_svg(s)
+
+    def close(self) -> None:
+        for h in self._handles:
+            try:
+                h.undeclare()
+            except Exception:
+                pass
+        self._bg.close()
+        self.server.stop()
+
+
+def main(argv: list[str] | None = None) -> int:
+    p = argparse.ArgumentParser(prog="python -m web_panels.viewer", description=__doc__)
+    p.add_argument("--host", default="127.0.0.1")
+    p.add_argument("--port", type=int, default=8080)
+    p.add_argument("--endpoint", default=DEFAULT_ENDPOINT)
+    p.add_argument("--prefix", default=DEFAULT_PREFIX)
+    args = p.parse_args(argv)
+    viewer = Viewer(args.host, args.port, args.endpoint, args.prefix)
+    stop = lambda *_: viewer.stop_event.set()  # noqa: E731
+    signal.signal(signal.SIGTERM, stop)
+    signal.signal(signal.SIGINT, stop)
+    print(f"viewer: {viewer.url}", flush=True)
+    try:
+        viewer.run()
+    finally:
+        viewer.close()
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
