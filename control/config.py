@@ -142,6 +142,7 @@ class DriveConfig:
     tau_drive_max_nm: float = 200.0  # rear motor limit
     tau_rider_max_nm: float = 60.0  # full grip-bar pull
     tau_brake_max_nm: float = 90.0  # full push
+    coast_drag_nm_per_mps: float = 12.0  # grip at rest: about 0.3 m/s^2 of drag at 1.5 m/s
     front_steer_max_rad: float = 0.3  # front wheel range
     front_steer_gain_rad: float = 0.15  # delta_f per unit steering torque: small, as the paper says
     speed_limit_gain_nm_per_mps: float = 400.0  # torque cut above the speed limit

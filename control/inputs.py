@@ -27,8 +27,12 @@ def rider_drive_torque(grip_pull_norm: float, v_ox_mps: float, config: DriveConf
 
     Pulling (> 0) drives with up to tau_rider_max; pushing (< 0) brakes with up
     to tau_brake_max against the direction of travel, fading to zero as the
-    robot stops (so a held brake never drives it backward).
+    robot stops (so a held brake never drives it backward). A grip at rest
+    (|pull| < 0.05) gives the motor's coasting drag, -coast_drag x V_ox, so a
+    released grip slows the robot down gently, as a motorcycle's engine does.
     """
+    if abs(grip_pull_norm) < 0.05:
+        return -config.coast_drag_nm_per_mps * v_ox_mps
     if grip_pull_norm >= 0.0:
         return grip_pull_norm * config.tau_rider_max_nm
     fade = math.tanh(v_ox_mps / 0.1)

@@ -198,7 +198,8 @@ def create_app(bridge: ZenohBridge, token: str | None = None) -> FastAPI:
         app.mount("/static", StaticFiles(directory=STATIC_DIR), name="static")
 
         @app.get("/", include_in_schema=False)
-        def index():
-            return RedirectResponse("/static/index.html")
+        def index(request: Request):
+            query = request.url.query  # keep e.g. ?view=0 or ?token=...
+            return RedirectResponse("/static/index.html" + (f"?{query}" if query else ""))
 
     return app

@@ -92,6 +92,7 @@ def test_rider_inputs_map_to_steering_drive_and_brake():
     assert inputs.rider_drive_torque(0.5, 1.0, c) == pytest.approx(0.5 * c.tau_rider_max_nm)
     assert inputs.rider_drive_torque(-1.0, 2.0, c) == pytest.approx(-c.tau_brake_max_nm * math.tanh(20.0))
     assert inputs.rider_drive_torque(-1.0, 0.0, c) == 0.0  # a held brake never drives backward
+    assert inputs.rider_drive_torque(0.0, 1.5, c) == pytest.approx(-c.coast_drag_nm_per_mps * 1.5)  # coasting drag
     assert inputs.speed_limited(100.0, 2.5, 2.2, c) < 0.0
     assert inputs.speed_limited(1e6, 1.0, 2.2, c) == c.tau_drive_max_nm
 

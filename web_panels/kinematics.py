@@ -7,10 +7,14 @@ through the joint's anchor; a free joint sets the pose from `base`.
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 
-def quat_mul(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+# Plain float arithmetic: these run ~100 times per frame at 60 Hz on 3- and 4-vectors,
+# where numpy's per-call overhead (np.cross above all) would dominate.
+def quat_mul(a, b) -> np.ndarray:
     w1, x1, y1, z1 = a
     w2, x2, y2, z2 = b
     return np.array([
@@ -21,16 +25,22 @@ def quat_mul(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     ])
 
 
-def quat_rotate(q: np.ndarray, v: np.ndarray) -> np.ndarray:
+def quat_rotate(q, v) -> np.ndarray:
+    """v rotated by the unit quaternion q (w, x, y, z): v + 2 u x (u x v + w v)."""
     w, x, y, z = q
-    u = np.array([x, y, z])
-    return v + 2.0 * np.cross(u, np.cross(u, v) + w * v)
+    vx, vy, vz = v
+    # t = u x v + w v
+    tx = y * vz - z * vy + w * vx
+    ty = z * vx - x * vz + w * vy
+    tz = x * vy - y * vx + w * vz
+    return np.array([vx + 2.0 * (y * tz - z * ty), vy + 2.0 * (z * tx - x * tz), vz + 2.0 * (x * ty - y * tx)])
 
 
-def axis_angle_quat(axis: np.ndarray, angle: float) -> np.ndarray:
-    a = np.asarray(axis, dtype=float)
-    a = a / np.linalg.norm(a)
-    return np.concatenate([[np.cos(angle / 2)], np.sin(angle / 2) * a])
+def axis_angle_quat(axis, angle: float) -> np.ndarray:
+    ax, ay, az = axis
+    n = math.sqrt(ax * ax + ay * ay + az * az)
+    s = math.sin(angle / 2) / n
+    return np.array([math.cos(angle / 2), ax * s, ay * s, az * s])
 
 
 class Kinematics:
@@ -40,9 +50,19 @@ class Kinematics:
         self.bodies = model["bodies"]
         self.geoms = model["geoms"]
         self.n = len(self.bodies)
+        self._cache_key = None
+        self._cache = None
 
     def body_poses(self, state: dict) -> tuple[np.ndarray, np.ndarray]:
-        """(n, 3) positions and (n, 4) wxyz quaternions of every body in the world."""
+        """(n, 3) positions and (n, 4) wxyz quaternions of every body in the world (cached per state)."""
+        key = (state.get("seq"), state.get("t"), id(state))
+        if key == self._cache_key:
+            return self._cache
+        self._cache = self._body_poses(state)
+        self._cache_key = key
+        return self._cache
+
+    def _body_poses(self, state: dict) -> tuple[np.ndarray, np.ndarray]:
         pos = np.zeros((self.n, 3))
         quat = np.zeros((self.n, 4))
         quat[0] = [1.0, 0.0, 0.0, 0.0]

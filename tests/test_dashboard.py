@@ -1,0 +1,190 @@
+"""The browser dashboard in a real headless Chromium against the whole service (launcher, twin, API, view)."""
+
+from __future__ import annotations
+
+import time
+
+import numpy as np
+import pytest
+from PIL import Image
+
+from tests.browser import launch_chromium
+from tests.service_harness import Service, events_since, last_event_seq
+
+
+@pytest.fixture(scope="module")
+def service():
+    s = Service(viewer=True)
+    try:
+        s.wait_online()
+        yield s
+    finally:
+        assert s.stop() < 5.0
+
+
+@pytest.fixture(scope="module")
+def browser():
+    with launch_chromium() as b:
+        yield b
+
+
+def _open(service, browser, query: str):
+    service.client.post("/api/sim/reset", json={"rider": True})
+    _wait(lambda: service.state()["rider"]["present"] and service.state()["t"] < 1.0, 10)
+    pg = browser.new_page()
+    pg.set_viewport_size({"width": 1440, "height": 1000})
+    pg.goto(service.base + "/" + query)
+    pg.wait_for_selector("#online.on", timeout=20000)
+    return pg
+
+
+@pytest.fixture
+def page(service, browser):
+    """The dashboard as a visitor gets it, with the 3D view embedded (software WebGL here)."""
+    pg = _open(service, browser, "")
+    yield pg
+    if not pg.is_closed():
+        pg.close()
+
+
+@pytest.fixture
+def page_with_view(page):
+    return page
+
+
+def test_view_0_leaves_the_3d_view_out_and_links_to_it(service, browser):
+    pg = _open(service, browser, "?view=0")
+    try:
+        assert _wait(lambda: pg.locator("#viewer-link").get_attribute("href"), 20)
+        assert pg.locator("#viewer").get_attribute("src") is None
+    finally:
+        pg.close()
+
+
+def _wait(pred, timeout_s, step_s=0.05):
+    end = time.monotonic() + timeout_s
+    while time.monotonic() < end:
+        try:
+            v = pred()
+        except Exception:
+            v = None
+        if v:
+            return v
+        time.sleep(step_s)
+    return pred()
+
+
+def _status_v(pg) -> float:
+    return float(pg.locator("[data-testid=v_ox]").inner_text().split()[0])
+
+
+def _joystick_centre(pg):
+    box = pg.locator("[data-testid=joystick]").bounding_box()
+    return box["x"] + box["width"] / 2, box["y"] + box["height"] / 2
+
+
+def _not_blank(path, min_colours=60):
+    img = np.asarray(Image.open(path).convert("RGB"))
+    colours = {tuple(c) for c in (img.reshape(-1, 3) // 8)}
+    assert len(colours) > min_colours, len(colours)
+
+
+def test_dashboard_shows_the_view_status_and_plots(service, page_with_view, artifacts_dir):
+    page = page_with_view
+    assert _wait(lambda: page.locator("#viewer").get_attribute("src"), 20)
+    assert page.locator("#viewer").is_visible()
+    assert page.locator("[data-testid=mode]").inner_text() == "standstill"
+    assert page.locator("#plot-roll canvas").count() >= 1
+    time.sleep(3.0)
+    path = artifacts_dir / "dashboard.png"
+    page.screenshot(path=str(path))
+    _not_blank(path)
+
+
+def test_joystick_forward_drives_and_release_slows_down(service, page, artifacts_dir):
+    x, y = _joystick_centre(page)
+    page.mouse.move(x, y)
+    page.mouse.down()
+    page.mouse.move(x, y - 50, steps=5)
+    assert _wait(lambda: _status_v(page) > 0.8, 12), _status_v(page)
+    assert service.state()["v_ox_mps"] > 0.8 and service.state()["mode"] == "locomotion"
+    page.screenshot(path=str(artifacts_dir / "dashboard_riding.png"))
+    page.mouse.up()
+    assert _wait(lambda: service.state()["rider"]["throttle"] == 0.0, 2), service.state()["rider"]
+    v_release = service.state()["v_ox_mps"]
+    time.sleep(2.5)
+    v_later = service.state()["v_ox_mps"]
+    assert v_later < v_release - 0.2, (v_release, v_later)
+
+
+def test_keyboard_arrow_up_drives(service, page):
+    page.locator(".panel.howto h2").click()  # focus our page, not the 3D view's iframe
+    page.keyboard.down("ArrowUp")
+    try:
+        assert _wait(lambda: service.state()["v_ox_mps"] > 0.4, 10)
+    finally:
+        page.keyboard.up("ArrowUp")
+    assert _wait(lambda: service.state()["rider"]["throttle"] == 0.0, 2)
+
+
+def test_lean_control_moves_the_robot_sideways(service, page):
+    y0 = service.state()["base"]["pos_m"][1]
+    page.locator("[data-testid=lean]").fill("0.15")
+    assert _wait(lambda: abs(service.state()["rider"]["lean_cmd_rad"] - 0.15) < 1e-6, 3)
+    time.sleep(4.0)
+    s = service.state()
+    assert s["base"]["pos_m"][1] - y0 > 0.05 and s["mode"] == "standstill"
+    page.locator("#lean-zero").click()
+
+
+def test_push_button_makes_the_roll_react(service, page):
+    time.sleep(0.5)
+    page.locator("[data-testid=push-force]").fill("600")
+    page.locator("#push-left").click()
+    peak = 0.0
+    end = time.monotonic() + 1.5
+    while time.monotonic() < end:
+        peak = max(peak, abs(service.state()["roll_rad"]))
+        time.sleep(0.01)
+    assert peak > 1e-3
+
+
+def test_an_invalid_push_force_shows_the_422_message(service, page):
+    page.locator("[data-testid=push-force]").fill("5000")
+    page.locator("#push-right").click()
+    err = page.locator("[data-testid=error]").first
+    err.wait_for(timeout=5000)
+    assert "422" in err.inner_text() and "2000" in err.inner_text()
+
+
+def test_remote_emulator_moves_p1yd_in_riderless_mode(service, page, artifacts_dir):
+    page.locator("#riderless").click()
+    assert _wait(lambda: service.state()["rider"]["present"] is False, 15)
+    assert _wait(lambda: "inactive" in (page.locator("#rider-panel").get_attribute("class") or ""), 5)
+    page.locator("[data-testid=remote-enabled]").check()
+    box = page.locator("[data-testid=pad]").bounding_box()
+    cx, cy = box["x"] + box["width"] / 2, box["y"] + box["height"] / 2
+    page.mouse.move(cx, cy)
+    page.mouse.down()
+    page.mouse.move(cx + 0.25 * box["width"] * 0.8, cy, steps=4)  # half way right: P1yd = +0.04 m
+    page.mouse.up()
+    assert _wait(lambda: abs(service.state()["p1yd_m"] - 0.04) < 0.01, 5), service.state()["p1yd_m"]
+    assert _wait(lambda: service.state()["p1y_m"] > 0.015, 5)
+    page.screenshot(path=str(artifacts_dir / "dashboard_riderless.png"))
+    page.locator("#pad-zero").click()
+    page.locator("[data-testid=remote-enabled]").uncheck()
+    page.locator("#with-rider").click()
+    assert _wait(lambda: service.state()["rider"]["present"] is True, 15)
+
+
+def test_closing_the_page_while_throttle_is_held_lets_the_watchdog_brake(service, page):
+    seq = last_event_seq(service)
+    x, y = _joystick_centre(page)
+    page.mouse.move(x, y)
+    page.mouse.down()
+    page.mouse.move(x, y - 50, steps=5)
+    assert _wait(lambda: service.state()["v_ox_mps"] > 0.8, 12)
+    page.close()  # the visitor closes the tab with the stick held
+    assert _wait(lambda: any(e["type"] == "watchdog" for e in events_since(service, seq)), 3)
+    assert _wait(lambda: service.state()["mode"] == "standstill", 20), service.state()["mode"]
+    assert service.state()["outrigger_events"] == 0

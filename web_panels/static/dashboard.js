@@ -1,0 +1,327 @@
+// The Koraidon dashboard: virtual joystick, rider lean, wireless-controller emulator, status and live plots.
+// Talks to the FastAPI server only: REST for commands (streamed at 20 Hz while a control is held,
+// so that the twin's 0.5 s watchdog brakes the robot if this page dies), a WebSocket for the state.
+"use strict";
+
+const STREAM_HZ = 20;
+const PLOT_SECONDS = 20;
+const OUTRIGGER_RAD = 0.088;
+const LEAN_MAX = 0.3;
+const P1YD_MAX = 0.08;
+const $ = (id) => document.getElementById(id);
+// ?view=0 leaves the 3D view out of this page (a link instead): for machines without a GPU, where
+// software WebGL in the same tab can starve the 20 Hz command stream.
+const EMBED_VIEW = new URLSearchParams(location.search).get("view") !== "0";
+
+const ui = {
+  latest: null, lastMessage: 0, online: false, riderPresent: true, paused: false, support: false,
+  viewerUrl: null, riderWasActive: false, remoteWasEnabled: false,
+};
+
+// ---- errors: shown in words, never swallowed ----------------------------------------------
+const recentErrors = new Map();
+function showError(text) {
+  const now = Date.now();
+  if (recentErrors.has(text) && now - recentErrors.get(text) < 3000) return; // no flood while streaming
+  recentErrors.set(text, now);
+  const box = document.createElement("div");
+  box.className = "error";
+  box.dataset.testid = "error";
+  box.innerHTML = "<span></span><button aria-label='dismiss'>×</button>";
+  box.firstChild.textContent = text;
+  box.lastChild.onclick = () => box.remove();
+  $("errors").appendChild(box);
+  while ($("errors").children.length > 4) $("errors").firstChild.remove();
+  setTimeout(() => box.remove(), 12000);
+}
+function describe(status) {
+  return { 401: "Not authorised (401)", 409: "Not possible now (409)", 422: "Rejected (422)", 503: "Twin offline (503)" }[status]
+    || `Server error (${status})`;
+}
+async function post(path, body) {
+  try {
+    const r = await fetch(path, { method: "POST", headers: { "content-type": "application/json" }, body: JSON.stringify(body ?? {}) });
+    if (!r.ok) {
+      let detail = r.statusText;
+      try { detail = (await r.json()).detail; } catch (_) { /* not JSON */ }
+      showError(`${describe(r.status)}: ${detail}`);
+      return false;
+    }
+    return true;
+  } catch (e) {
+    showError(`Network error on ${path}: ${e.message}. Is the server running?`);
+    return false;
+  }
+}
+
+// ---- a 2D pad (joystick or P1yd pad), by mouse, touch and pen ----------------------------
+function makePad(canvas, { round, onChange }) {
+  const ctx = canvas.getContext("2d");
+  const pad = { x: 0, y: 0, held: false };
+  function draw() {
+    const w = canvas.width, h = canvas.height, r = w / 2 - 6;
+    ctx.clearRect(0, 0, w, h);
+    ctx.strokeStyle = "#b7c0cc"; ctx.lineWidth = 2;
+    ctx.beginPath();
+    if (round) ctx.arc(w / 2, h / 2, r, 0, 2 * Math.PI); else ctx.rect(6, 6, w - 12, h - 12);
+    ctx.stroke();
+    ctx.beginPath(); ctx.moveTo(w / 2, 8); ctx.lineTo(w / 2, h - 8); ctx.moveTo(8, h / 2); ctx.lineTo(w - 8, h / 2); ctx.stroke();
+    ctx.fillStyle = "#889"; ctx.font = "11px sans-serif"; ctx.textAlign = "center";
+    ctx.fillText(round ? "drive" : "throttle", w / 2, 20); ctx.fillText(round ? "brake" : "", w / 2, h - 12);
+    const kx = w / 2 + pad.x * r * 0.8, ky = h / 2 - pad.y * r * 0.8;
+    ctx.fillStyle = pad.held ? "#2d6cdf" : "#5b6b85";
+    ctx.beginPath(); ctx.arc(kx, ky, 18, 0, 2 * Math.PI); ctx.fill();
+  }
+  function set(x, y, held) {
+    const n = Math.hypot(x, y);
+    if (round && n > 1) { x /= n; y /= n; }
+    pad.x = Math.max(-1, Math.min(1, x)); pad.y = Math.max(-1, Math.min(1, y)); pad.held = held;
+    draw(); onChange(pad);
+  }
+  function fromEvent(e) {
+    const rect = canvas.getBoundingClientRect();
+    const r = rect.width / 2 * 0.8;
+    return [(e.clientX - rect.left - rect.width / 2) / r, -(e.clientY - rect.top - rect.height / 2) / r];
+  }
+  canvas.addEventListener("pointerdown", (e) => { canvas.setPointerCapture(e.pointerId); set(...fromEvent(e), true); e.preventDefault(); });
+  canvas.addEventListener("pointermove", (e) => { if (pad.held) set(...fromEvent(e), true); });
+  const release = () => { if (pad.held || round) set(round ? 0 : pad.x, round ? 0 : pad.y, false); };
+  canvas.addEventListener("pointerup", release);
+  canvas.addEventListener("pointercancel", release);
+  canvas.addEventListener("lostpointercapture", release);
+  pad.set = set;
+  draw();
+  return pad;
+}
+
+// ---- rider inputs: joystick, keyboard, gamepad, lean --------------------------------------
+const rider = { throttle: 0, steer: 0, lean: 0 };
+const joystick = makePad($("joystick"), { round: true, onChange: () => {} });
+const keys = new Set();
+const KEYMAP = { ArrowUp: "up", w: "up", W: "up", ArrowDown: "down", s: "down", S: "down",
+  ArrowLeft: "left", a: "left", A: "left", ArrowRight: "right", d: "right", D: "right", q: "leanL", Q: "leanL", e: "leanR", E: "leanR" };
+document.addEventListener("keydown", (e) => {
+  if (e.target.tagName === "INPUT" && e.target.type !== "range") return;
+  const k = KEYMAP[e.key];
+  if (k) { keys.add(k); e.preventDefault(); }
+});
+document.addEventListener("keyup", (e) => { const k = KEYMAP[e.key]; if (k) keys.delete(k); });
+window.addEventListener("blur", () => keys.clear());
+$("lean").addEventListener("input", () => { rider.lean = parseFloat($("lean").value); });
+$("lean-zero").onclick = () => { rider.lean = 0; $("lean").value = 0; };
+$("lean-range").textContent = `±${LEAN_MAX.toFixed(2)}`;
+
+let gamepadIndex = null;
+window.addEventListener("gamepadconnected", (e) => { gamepadIndex = e.gamepad.index; $("gamepad").textContent = `gamepad: ${e.gamepad.id}`; });
+window.addEventListener("gamepaddisconnected", () => { gamepadIndex = null; $("gamepad").textContent = "no gamepad"; });
+function readGamepad() {
+  if (gamepadIndex === null || !navigator.getGamepads) return null;
+  const gp = navigator.getGamepads()[gamepadIndex];
+  if (!gp) return null;
+  const dz = (v) => (Math.abs(v) < 0.12 ? 0 : v);
+  const g = { throttle: -dz(gp.axes[1] || 0), steer: -dz(gp.axes[0] || 0), lean: -dz(gp.axes[2] || 0) * LEAN_MAX };
+  return g.throttle || g.steer || g.lean ? g : null;
+}
+
+function riderInputs(dt) {
+  let throttle = 0, steer = 0, held = false;
+  if (joystick.held) {
+    throttle = joystick.y; steer = -joystick.x; held = true;
+  } else if (keys.has("up") || keys.has("down") || keys.has("left") || keys.has("right")) {
+    throttle = keys.has("up") ? 0.7 : keys.has("down") ? -0.8 : 0;
+    steer = keys.has("left") ? 0.6 : keys.has("right") ? -0.6 : 0;
+    held = true;
+  } else {
+    const g = readGamepad();
+    if (g) { throttle = g.throttle; steer = g.steer; rider.lean = g.lean; $("lean").value = rider.lean; held = true; }
+  }
+  if (keys.has("leanL") || keys.has("leanR")) {  // a person leans at finite speed: 0.2 rad/s
+    rider.lean += (keys.has("leanL") ? 0.2 : -0.2) * dt;
+    rider.lean = Math.max(-LEAN_MAX, Math.min(LEAN_MAX, rider.lean));
+    $("lean").value = rider.lean;
+  }
+  rider.throttle = Math.max(-1, Math.min(1, throttle));
+  rider.steer = Math.max(-1, Math.min(1, steer));
+  $("thr-val").textContent = rider.throttle.toFixed(2);
+  $("steer-val").textContent = rider.steer.toFixed(2);
+  $("lean-val").textContent = rider.lean.toFixed(3);
+  return held || Math.abs(rider.lean) > 1e-4;
+}
+
+// ---- wireless controller emulator ----------------------------------------------------------
+const remote = { p1yd: 0, throttle: 0, steer: 0 };
+const remotePad = makePad($("pad"), { round: false, onChange: (p) => {
+  remote.p1yd = p.x * P1YD_MAX; remote.throttle = Math.max(0, p.y);
+  $("p1yd-val").textContent = remote.p1yd.toFixed(3); $("rthr-val").textContent = remote.throttle.toFixed(2);
+} });
+$("p1yd-max").textContent = P1YD_MAX.toFixed(2);
+$("rsteer").addEventListener("input", () => { remote.steer = parseFloat($("rsteer").value); $("rsteer-val").textContent = remote.steer.toFixed(2); });
+$("pad-zero").onclick = () => { remotePad.set(0, 0, false); $("rsteer").value = 0; remote.steer = 0; $("rsteer-val").textContent = "0.00"; };
+
+// ---- the 20 Hz command stream (sent by a Web Worker, see sender.js) ------------------------
+const sender = new Worker("sender.js");
+sender.onmessage = (e) => { const er = e.data.error; if (er) showError(er.status ? `${describe(er.status)}: ${er.detail}` : `Network error on ${er.path}: ${er.detail}. Is the server running?`); };
+let lastTick = performance.now();
+setInterval(() => {
+  const now = performance.now(), dt = (now - lastTick) / 1000;
+  lastTick = now;
+  const active = riderInputs(dt);
+  if (ui.riderPresent && ui.online && active) {
+    sender.postMessage({ kind: "rider", stream: { path: "/api/rider", body: { lean_rad: rider.lean, throttle: rider.throttle, steer: rider.steer } } });
+    ui.riderWasActive = true;
+  } else if (ui.riderWasActive) {
+    sender.postMessage({ kind: "rider", stop: true, final: { path: "/api/rider", body: { lean_rad: 0, throttle: 0, steer: 0 } } });
+    ui.riderWasActive = false;
+  }
+  const enabled = $("remote-enabled").checked;
+  if (!ui.riderPresent && ui.online && enabled) {
+    sender.postMessage({ kind: "remote", stream: { path: "/api/remote", body: { p1yd_m: remote.p1yd, throttle: remote.throttle, steer: remote.steer, enabled: true } } });
+    ui.remoteWasEnabled = true;
+  } else if (ui.remoteWasEnabled) {
+    sender.postMessage({ kind: "remote", stop: true, final: { path: "/api/remote", body: { enabled: false } } });
+    ui.remoteWasEnabled = false;
+  }
+}, 1000 / STREAM_HZ);
+
+// ---- sim controls --------------------------------------------------------------------------
+$("reset").onclick = () => post("/api/sim/reset", {});
+$("pause").onclick = () => post(ui.paused ? "/api/sim/resume" : "/api/sim/pause", {});
+const pushForce = () => parseFloat($("push-force").value);
+$("push-left").onclick = () => post("/api/sim/push", { force_n: [0, pushForce(), 0], duration_s: 0.1 });
+$("push-right").onclick = () => post("/api/sim/push", { force_n: [0, -pushForce(), 0], duration_s: 0.1 });
+$("with-rider").onclick = () => post("/api/sim/reset", { rider: true });
+$("riderless").onclick = () => post("/api/sim/reset", { rider: false });
+$("support").onclick = () => post("/api/sim/support", { enabled: !ui.support });
+
+// ---- plots ---------------------------------------------------------------------------------
+const buf = { t: [], roll: [], dr: [], vox: [], tau: [], stance: [] };
+function plot(id, title, series, yRange) {
+  const el = $(id);
+  const opts = {
+    title, width: el.clientWidth - 8, height: 150, legend: { show: false },
+    scales: { x: { time: false }, y: yRange ? { range: yRange } : {} },
+    axes: [{ label: "t [s]", size: 30 }, { size: 50 }],
+    series: [{}].concat(series),
+  };
+  return new uPlot(opts, [[], ...series.map(() => [])], el);
+}
+const plots = {
+  roll: plot("plot-roll", "φ_b [rad] (outrigger ±0.088)", [
+    { label: "φ_b", stroke: "#2d6cdf", width: 1.5 },
+    { label: "+0.088", stroke: "#c0392b", dash: [5, 5] }, { label: "−0.088", stroke: "#c0392b", dash: [5, 5] }], [-0.1, 0.1]),
+  dr: plot("plot-dr", "δ_r [rad]", [{ label: "δ_r", stroke: "#8e44ad", width: 1.5 }], [-1.7, 1.7]),
+  vox: plot("plot-vox", "V_ox [m/s] (trot ≤ 1.5 < gallop)", [
+    { label: "V_ox", stroke: "#16a085", width: 1.5 }, { label: "v_th", stroke: "#777", dash: [4, 4] }], [-0.2, 2.4]),
+  tau: plot("plot-tau", "τ_drive [N m]", [{ label: "τ_drive", stroke: "#d35400", width: 1.2 }]),
+};
+window.addEventListener("resize", () => { for (const [k, p] of Object.entries(plots)) p.setSize({ width: $(`plot-${k}`).clientWidth - 8, height: 150 }); });
+function record(s) {
+  buf.t.push(s.t); buf.roll.push(s.roll_rad); buf.dr.push(s.delta_r_rad); buf.vox.push(s.v_ox_mps); buf.tau.push(s.tau_drive_nm);
+  buf.stance.push(["LF", "RF", "LH", "RH"].map((j) => s.limbs[j].stance));
+  // After a reset time runs back: start the window over.
+  if (buf.t.length > 1 && buf.t[buf.t.length - 1] < buf.t[buf.t.length - 2]) for (const k in buf) buf[k].splice(0, buf[k].length - 1);
+  while (buf.t.length && buf.t[0] < s.t - PLOT_SECONDS) for (const k in buf) buf[k].shift();
+}
+function redraw() {
+  const n = buf.t.length;
+  if (!n) return;
+  plots.roll.setData([buf.t, buf.roll, Array(n).fill(OUTRIGGER_RAD), Array(n).fill(-OUTRIGGER_RAD)]);
+  plots.dr.setData([buf.t, buf.dr]);
+  plots.vox.setData([buf.t, buf.vox, Array(n).fill(1.5)]);
+  plots.tau.setData([buf.t, buf.tau]);
+  drawFootfall();
+}
+setInterval(redraw, 100);
+function drawFootfall() {
+  const c = $("footfall"), ctx = c.getContext("2d");
+  c.width = c.clientWidth;
+  const w = c.width, h = c.height, left = 34, n = buf.t.length;
+  ctx.clearRect(0, 0, w, h);
+  ctx.font = "12px sans-serif"; ctx.fillStyle = "#333";
+  ctx.fillText("footfalls (stance), last 10 s", left, 12);
+  const t1 = buf.t[n - 1], t0 = t1 - 10;
+  const colours = ["#1f77b4", "#ff7f0e", "#2ca02c", "#d62728"];
+  ["LF", "RF", "LH", "RH"].forEach((j, k) => {
+    const y = 20 + k * 22;
+    ctx.fillStyle = "#333"; ctx.fillText(j, 6, y + 13);
+    ctx.fillStyle = colours[k];
+    for (let i = 1; i < n; i++) {
+      if (buf.t[i] < t0 || !buf.stance[i][k]) continue;
+      const x0 = left + (buf.t[i - 1] - t0) / 10 * (w - left - 6), x1 = left + (buf.t[i] - t0) / 10 * (w - left - 6);
+      ctx.fillRect(x0, y, Math.max(1, x1 - x0 + 0.5), 16);
+    }
+  });
+}
+
+// ---- state stream and status ---------------------------------------------------------------
+function fmt(v, d, unit) { return `${v >= 0 ? "+" : ""}${v.toFixed(d)} ${unit}`; }
+function showState(s) {
+  ui.latest = s; ui.lastMessage = performance.now();
+  ui.paused = !!s.paused; ui.support = !!s.support;
+  ui.riderPresent = s.rider.present;
+  $("mode").textContent = s.mode; $("gait").textContent = s.gait;
+  $("s-vox").textContent = fmt(s.v_ox_mps, 2, "m/s");
+  $("s-dr").textContent = fmt(s.delta_r_rad, 2, "rad");
+  $("s-roll").textContent = fmt(s.roll_rad, 4, "rad");
+  $("s-tau").textContent = fmt(s.tau_drive_nm, 1, "N m");
+  $("s-p1y").textContent = fmt(s.p1y_m, 3, "m");
+  $("s-out").textContent = `${s.outrigger_events}${s.outrigger_contact ? " (touching)" : ""}`;
+  const bar = $("margin-bar"), frac = Math.min(1, Math.abs(s.roll_rad) / OUTRIGGER_RAD);
+  bar.style.width = `${(100 * frac).toFixed(1)}%`;
+  bar.className = s.outrigger_contact ? "contact" : frac > 0.6 ? "warn" : "";
+  $("pause").textContent = ui.paused ? "Resume" : "Pause";
+  $("pause").classList.toggle("active", ui.paused);
+  $("support").classList.toggle("active", ui.support);
+  $("with-rider").classList.toggle("active", ui.riderPresent);
+  $("riderless").classList.toggle("active", !ui.riderPresent);
+  $("rider-panel").classList.toggle("inactive", !ui.riderPresent);
+  $("remote-panel").classList.toggle("inactive", ui.riderPresent || !$("remote-enabled").checked);
+  $("remote-note").textContent = ui.riderPresent ? "A rider is on the robot: switch to “riderless” below to use the wireless controller." : "Riderless: tick “enabled”, then drag the pad.";
+  record(s);
+}
+let ws = null;
+function connect() {
+  const proto = location.protocol === "https:" ? "wss" : "ws";
+  const token = new URLSearchParams(location.search).get("token");
+  ws = new WebSocket(`${proto}://${location.host}/ws/state?rate_hz=30${token ? `&token=${encodeURIComponent(token)}` : ""}`);
+  ws.onmessage = (e) => { const m = JSON.parse(e.data); if (m.error) showError(`WebSocket: ${m.error}`); else showState(m); };
+  ws.onclose = (e) => { if (e.code === 1008) showError(`WebSocket refused: ${e.reason}`); setTimeout(connect, 1000); };
+}
+connect();
+
+// Give the embedded view another site name for the same loopback address, so that the browser
+// renders it in a process of its own and its WebGL cannot stall this page's main thread.
+function crossSite(url) {
+  const u = new URL(url);
+  if (u.hostname === location.hostname && u.hostname === "127.0.0.1") u.hostname = "localhost";
+  else if (u.hostname === location.hostname && u.hostname === "localhost") u.hostname = "127.0.0.1";
+  return u.toString();
+}
+
+async function health() {
+  try {
+    const h = await (await fetch("/api/health")).json();
+    ui.online = h.twin === "online";
+    const badge = $("online");
+    badge.textContent = ui.online ? "twin online" : "twin offline";
+    badge.className = `badge ${ui.online ? "on" : "off"}`;
+    $("age").textContent = h.state_age_s == null ? "no state yet" : `state age ${(h.state_age_s * 1000).toFixed(0)} ms`;
+    if (h.viewer_url && h.viewer_url !== ui.viewerUrl) {
+      ui.viewerUrl = h.viewer_url;
+      $("viewer-link").href = h.viewer_url; $("viewer-link").hidden = false;
+      if (EMBED_VIEW) {
+        $("viewer").src = crossSite(h.viewer_url); $("viewer").hidden = false; $("viewer-down").hidden = true;
+      } else {
+        $("viewer-why").textContent = "Not embedded on this page (?view=0): open it in its own tab.";
+      }
+    } else if (!h.viewer_url) {
+      $("viewer-why").textContent = "The viewer process is not running (or still starting); the dashboard works without it.";
+      if (ui.viewerUrl !== null) { ui.viewerUrl = null; $("viewer").hidden = true; $("viewer-down").hidden = false; $("viewer-link").hidden = true; }
+    }
+  } catch (e) {
+    ui.online = false;
+    $("online").textContent = "server unreachable"; $("online").className = "badge off";
+  }
+}
+setInterval(health, 1000);
+health();

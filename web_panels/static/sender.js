@@ -1,0 +1,36 @@
+// The 20 Hz command sender, in a Web Worker: its timer keeps time even when the page's main thread
+// is busy (software WebGL of the embedded 3D view on a machine without a GPU), so a held control
+// is not mistaken for a dead page by the twin's 0.5 s watchdog. The page posts what to send.
+"use strict";
+const HZ = 20;
+let current = { rider: null, remote: null };   // {path, body} or null
+let once = [];                                // one-shot commands (the neutral command on release)
+const inflight = { rider: false, remote: false };
+
+async function post(kind, path, body) {
+  if (inflight[kind]) return;
+  inflight[kind] = true;
+  try {
+    const r = await fetch(path, { method: "POST", headers: { "content-type": "application/json" }, body: JSON.stringify(body) });
+    if (!r.ok) {
+      let detail = r.statusText;
+      try { detail = (await r.json()).detail; } catch (_) { /* not JSON */ }
+      postMessage({ error: { status: r.status, path, detail } });
+    }
+  } catch (e) {
+    postMessage({ error: { status: 0, path, detail: e.message } });
+  } finally {
+    inflight[kind] = false;
+  }
+}
+
+onmessage = (e) => {
+  const m = e.data;
+  if (m.stream) current[m.kind] = m.stream;          // keep sending this
+  if (m.stop) { current[m.kind] = null; if (m.final) once.push([m.kind, m.final]); }
+};
+
+setInterval(() => {
+  for (const [kind, final] of once.splice(0)) post(kind, final.path, final.body);
+  for (const kind of ["rider", "remote"]) if (current[kind]) post(kind, current[kind].path, current[kind].body);
+}, 1000 / HZ);
