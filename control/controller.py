@@ -268,6 +268,7 @@ class Controller:
                 zs = -(depth + tc.support_depth_extra_m)
                 b = self.support_blend
                 x, z, pitch = (1 - b) * x + b * xs, (1 - b) * z + b * zs, (1 - b) * pitch
+            # One warm-started LM iteration per limb tick: the target moves a few mm per tick.
             self.q_limb[j] = self.ik[j].solve(self.q_limb[j], (x, z), pitch, iterations=1)
         self.neck_cmd = {
             "neck_yaw": neck.neck_yaw(yaw_rate, c.neck.yaw_gain_s, c.neck.yaw_limit_rad),

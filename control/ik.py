@@ -124,6 +124,38 @@ class LevenbergMarquardtIK:
         rhs = [w[0] * jx[i] * e[0] + w[1] * jz[i] * e[1] + wp * jp[i] * ep for i in range(n)]
         return _solve_spd(lhs, rhs)
 
+    def _step_unrolled(self, q: list, target_xz_m, target_pitch_rad: float) -> list:
+        """`_step` written out for the 2- and 3-joint limbs (same maths, ~4x fewer Python operations)."""
+        links = self.chain.links_m
+        w0, w1 = self._w[0], self._w[1]
+        a = x = z = 0.0
+        jx, jz = [], []
+        for qi, (lx, lz) in zip(q, links):
+            jx.append(x)
+            jz.append(z)
+            a += qi
+            c, s = math.cos(a), math.sin(a)
+            x += c * lx + s * lz
+            z += -s * lx + c * lz
+        ex, ez = target_xz_m[0] - x, target_xz_m[1] - z
+        rx = [z - v for v in jz]  # d x / d q_i
+        rz = [v - x for v in jx]  # d z / d q_i
+        if self.track_pitch:
+            w2 = self._w[2]
+            ep = target_pitch_rad - a
+            d = 0.5 * (w0 * ex * ex + w1 * ez * ez + w2 * ep * ep) + self.wbar_n
+            m = [[w0 * rx[i] * rx[j] + w1 * rz[i] * rz[j] + w2 + (d if i == j else 0.0) for j in range(3)] for i in range(3)]
+            b = [w0 * rx[i] * ex + w1 * rz[i] * ez + w2 * ep for i in range(3)]
+            return _solve_spd(m, b)
+        d = 0.5 * (w0 * ex * ex + w1 * ez * ez) + self.wbar_n
+        m00 = w0 * rx[0] * rx[0] + w1 * rz[0] * rz[0] + d
+        m01 = w0 * rx[0] * rx[1] + w1 * rz[0] * rz[1]
+        m11 = w0 * rx[1] * rx[1] + w1 * rz[1] * rz[1] + d
+        b0 = w0 * rx[0] * ex + w1 * rz[0] * ez
+        b1 = w0 * rx[1] * ex + w1 * rz[1] * ez
+        det = m00 * m11 - m01 * m01
+        return [(m11 * b0 - m01 * b1) / det, (m00 * b1 - m01 * b0) / det]
+
     def step(self, q_rad, target_xz_m, target_pitch_rad: float = 0.0) -> np.ndarray:
         """One LM step: dq = (J^T W_E J + W_N)^-1 J^T W_E e [Sugihara2011], rad."""
         return np.array(self._step([float(v) for v in q_rad], target_xz_m, target_pitch_rad))
@@ -134,9 +166,11 @@ class LevenbergMarquardtIK:
         q = [min(max(float(v), lo[i]), hi[i]) for i, v in enumerate(q0_rad)]
         if not (math.isfinite(target_xz_m[0]) and math.isfinite(target_xz_m[1]) and math.isfinite(target_pitch_rad)):
             return np.array(q)
+        step = self._step_unrolled if len(q) in (2, 3) and (len(q) == 3) == self.track_pitch else self._step
         for _ in range(iterations):
-            dq = self._step(q, target_xz_m, target_pitch_rad)
+            dq = step(q, target_xz_m, target_pitch_rad)
             if not all(math.isfinite(v) for v in dq):
                 break
             q = [min(max(q[i] + dq[i], lo[i]), hi[i]) for i in range(len(q))]
         return np.array(q)
+

@@ -182,13 +182,17 @@ def create_app(bridge: ZenohBridge, token: str | None = None) -> FastAPI:
 
         task = asyncio.create_task(reader())
         last = None
+        loop = asyncio.get_running_loop()
+        next_send = loop.time()
         try:
             while not task.done():
                 raw = bridge.state_raw()
                 if raw is not None and raw is not last:
                     await ws.send_text(raw.decode())
                     last = raw
-                await asyncio.sleep(1.0 / rate["hz"])
+                # Deadline pacing: the rate holds whatever the send took.
+                next_send = max(next_send + 1.0 / rate["hz"], loop.time() - 0.5)
+                await asyncio.sleep(max(0.0, next_send - loop.time()))
         except (WebSocketDisconnect, RuntimeError):
             pass
         finally:

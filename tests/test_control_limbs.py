@@ -129,3 +129,16 @@ def test_ik_outside_the_workspace_stays_finite_within_limits_and_nearest(fore):
     q = ik.solve(0.5 * (ik.lower + ik.upper), (0.0, -3.0), 0.0, iterations=200)
     p, _ = forward_kinematics(chain, q)
     assert np.hypot(*p) == pytest.approx(reach, rel=0.02)  # stretched toward it: the nearest pose
+
+
+
+@pytest.mark.parametrize("fore", [True, False])
+def test_unrolled_lm_step_equals_the_general_one(fore):
+    chain = GEOMETRY.forelimb if fore else GEOMETRY.hindlimb
+    ik = LevenbergMarquardtIK(chain, track_pitch=fore)
+    rng = np.random.default_rng(5)
+    for _ in range(50):
+        q = list(rng.uniform(ik.lower, ik.upper))
+        target = (rng.uniform(-0.5, 0.5), rng.uniform(-1.0, -0.3))
+        pitch = rng.uniform(-0.4, 0.4)
+        assert ik._step_unrolled(q, target, pitch) == pytest.approx(ik._step(q, target, pitch), rel=1e-9, abs=1e-12)

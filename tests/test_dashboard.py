@@ -8,8 +8,8 @@ import numpy as np
 import pytest
 from PIL import Image
 
-from tests.browser import launch_chromium
-from tests.service_harness import Service, events_since, last_event_seq
+from server.testing import launch_chromium
+from server.testing import Service, events_since, last_event_seq
 
 
 @pytest.fixture(scope="module")

@@ -14,7 +14,7 @@ import pytest
 import websockets
 import zenoh
 
-from tests.service_harness import REPO, Service, events_since, free_port, last_event_seq
+from server.testing import REPO, Service, events_since, free_port, last_event_seq
 from twin.bus import Topics, zenoh_config
 
 

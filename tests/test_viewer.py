@@ -8,8 +8,8 @@ import numpy as np
 import pytest
 import viser
 
-from tests.browser import launch_chromium
-from tests.service_harness import Service, free_port
+from server.testing import launch_chromium
+from server.testing import Service, free_port
 from twin.model import load_model
 from twin.model_export import export_model
 from twin import Twin

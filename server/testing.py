@@ -1,4 +1,4 @@
-"""Start the real service (launcher, twin, API, viewer) on free loopback ports for a test."""
+"""Start the real service (launcher, twin, API, viewer) on free loopback ports: for tests, benchmarks and scripts."""
 
 from __future__ import annotations
 
@@ -11,6 +11,10 @@ import sys
 import threading
 import time
 from pathlib import Path
+
+import contextlib
+import shutil
+import tempfile
 
 import httpx
 import psutil
@@ -120,3 +124,31 @@ def last_event_seq(service: Service) -> int:
 
 def dumps(obj) -> str:
     return json.dumps(obj)
+
+
+CHROMIUM_ARGS = [
+    "--headless", "--no-sandbox", "--disable-gpu", "--disable-background-networking", "--disable-component-update",
+    "--no-first-run", "--disable-sync", "--disable-quic", "--use-gl=swiftshader", "--enable-unsafe-swiftshader",
+]
+
+
+def chromium_path() -> str:
+    path = shutil.which("chromium") or shutil.which("chromium-browser")
+    if not path:
+        raise RuntimeError("Debian's chromium is not installed: `apt-get install chromium` (.ci/run does this)")
+    return path
+
+
+@contextlib.contextmanager
+def launch_chromium():
+    """Debian's Chromium driven by Playwright (no browser download is possible on these machines)."""
+    from playwright.sync_api import sync_playwright  # a test extra
+
+    with tempfile.TemporaryDirectory() as profile, sync_playwright() as p:
+        browser = p.chromium.launch_persistent_context(
+            profile, executable_path=chromium_path(), headless=True, args=CHROMIUM_ARGS, viewport={"width": 1280, "height": 800}
+        )
+        try:
+            yield browser
+        finally:
+            browser.close()

@@ -1,0 +1,1 @@
+"""Benchmarks: `python -m bench [NAME ...] [--short]` (make bench runs them all)."""

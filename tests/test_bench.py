@@ -1,0 +1,48 @@
+"""Each benchmark runs end to end on a short setting and writes well-formed results (figures: docs/PERFORMANCE.md)."""
+
+from __future__ import annotations
+
+import json
+
+import pytest
+
+from bench import latency, load, loop, memory
+from bench.common import RESULTS
+
+
+def _result(name):
+    data = json.loads((RESULTS / f"{name}.json").read_text())
+    assert data["benchmark"] == name and data["machine"]["cores"] >= 1
+    return data
+
+
+def test_loop_benchmark_reports_both_rates_and_their_ratio():
+    res = loop.run(short=True)
+    data = _result("loop")
+    assert data["bare_mj_step_rtf"] > 0 and data["twin_step_rtf"] > 0
+    assert data["ratio_wall_per_sim_s_twin_over_bare"] == pytest.approx(res["bare_mj_step_rtf"] / res["twin_step_rtf"], rel=1e-9)
+
+
+def test_latency_benchmark_measures_both_paths():
+    latency.run(short=True)
+    data = _result("latency")
+    for path in ("zenoh_cmd_to_state", "rest_cmd_to_state"):
+        assert data[path]["n"] + data[path]["lost"] == data["commands_per_path"]
+        assert 0 < data[path]["p50_ms"] <= data[path]["p99_ms"] <= data[path]["max_ms"]
+    assert data["state_rate_hz"] > 0
+
+
+def test_load_benchmark_reports_rtf_rates_latency_and_memory():
+    load.run(short=True)
+    data = _result("load")
+    assert data["real_time_factor"] > 0 and data["state_publish_rate_hz"] > 0
+    assert len(data["ws_messages_per_client_per_s"]) == data["ws_clients"]
+    assert data["rest_requests"] > 0 and data["rest_latency"]["n"] == data["rest_requests"]
+    assert set(data["peak_rss_mb"]) == {"twin", "api", "viewer"} and all(v > 10 for v in data["peak_rss_mb"].values())
+
+
+def test_memory_benchmark_reports_a_slope():
+    memory.run(short=True)
+    data = _result("memory")
+    assert data["sim_minutes"] >= 1.5 and data["peak_rss_mb"] > 10
+    assert isinstance(data["slope_after_first_minute_mb_per_sim_min"], float)
