@@ -17,6 +17,7 @@ import mujoco
 import numpy as np
 
 from control.controller import Sensors
+from control.rotations import quat_mul
 
 LIMB_AND_NECK_JOINTS = (
     "lf_shoulder", "lf_elbow", "lf_foot", "rf_shoulder", "rf_elbow", "rf_foot",
@@ -48,17 +49,6 @@ class SensorConfig:
         return SensorConfig(0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0)
 
 
-def _quat_mul(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    w1, x1, y1, z1 = a
-    w2, x2, y2, z2 = b
-    return np.array([
-        w1 * w2 - x1 * x2 - y1 * y2 - z1 * z2,
-        w1 * x2 + x1 * w2 + y1 * z2 - z1 * y2,
-        w1 * y2 - x1 * z2 + y1 * w2 + z1 * x2,
-        w1 * z2 + x1 * y2 - y1 * x2 + z1 * w2,
-    ])
-
-
 class SensorLayer:
     def __init__(self, model: mujoco.MjModel, config: SensorConfig, seed: int) -> None:
         self.model = model
@@ -86,7 +76,7 @@ class SensorLayer:
         quat = np.array(sd[q:q + 4])
         droll = c.imu_roll_bias_rad + c.imu_roll_noise_rad * n[0]
         if droll:
-            quat = _quat_mul(quat, np.array([math.cos(droll / 2), math.sin(droll / 2), 0.0, 0.0]))
+            quat = quat_mul(quat, np.array([math.cos(droll / 2), math.sin(droll / 2), 0.0, 0.0]))
         g = self._gyro
         gyro = np.array(sd[g:g + 3]) + c.gyro_bias_rps + c.gyro_noise_rps * n[1:4]
         enc = c.encoder_noise_rad

@@ -11,20 +11,11 @@ import math
 
 import numpy as np
 
+from control.rotations import quat_mul  # noqa: F401 (re-exported for the scene)
+
 
 # Plain float arithmetic: these run ~100 times per frame at 60 Hz on 3- and 4-vectors,
 # where numpy's per-call overhead (np.cross above all) would dominate.
-def quat_mul(a, b) -> np.ndarray:
-    w1, x1, y1, z1 = a
-    w2, x2, y2, z2 = b
-    return np.array([
-        w1 * w2 - x1 * x2 - y1 * y2 - z1 * z2,
-        w1 * x2 + x1 * w2 + y1 * z2 - z1 * y2,
-        w1 * y2 - x1 * z2 + y1 * w2 + z1 * x2,
-        w1 * z2 + x1 * y2 - y1 * x2 + z1 * w2,
-    ])
-
-
 def quat_rotate(q, v) -> np.ndarray:
     """v rotated by the unit quaternion q (w, x, y, z): v + 2 u x (u x v + w v)."""
     w, x, y, z = q

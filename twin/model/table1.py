@@ -81,26 +81,26 @@ class TableI:
         return d
 
 
-def roll_inertia_about(model: mujoco.MjModel, data: mujoco.MjData, root: int, point: np.ndarray) -> float:
-    """Roll (x-axis) inertia of body `root`'s subtree about a point, kg m^2."""
+def inertia_about(model: mujoco.MjModel, data: mujoco.MjData, root: int, point: np.ndarray, axis: int) -> float:
+    """Inertia of body `root`'s subtree about the world axis `axis` (0 x, 1 y, 2 z) through a point, kg m^2."""
+    others = [k for k in range(3) if k != axis]
     total = 0.0
     for b in _subtree(model, root):
         rot = data.ximat[b].reshape(3, 3)
         inertia_world = rot @ np.diag(model.body_inertia[b]) @ rot.T
         r = data.xipos[b] - point
-        total += inertia_world[0, 0] + model.body_mass[b] * (r[1] ** 2 + r[2] ** 2)
+        total += inertia_world[axis, axis] + model.body_mass[b] * sum(r[k] ** 2 for k in others)
     return float(total)
+
+
+def roll_inertia_about(model: mujoco.MjModel, data: mujoco.MjData, root: int, point: np.ndarray) -> float:
+    """Roll (x-axis) inertia about a point, kg m^2."""
+    return inertia_about(model, data, root, point, 0)
 
 
 def yaw_inertia_about(model: mujoco.MjModel, data: mujoco.MjData, root: int, point: np.ndarray) -> float:
-    """Yaw (z-axis) inertia of body `root`'s subtree about a vertical axis through a point, kg m^2."""
-    total = 0.0
-    for b in _subtree(model, root):
-        rot = data.ximat[b].reshape(3, 3)
-        inertia_world = rot @ np.diag(model.body_inertia[b]) @ rot.T
-        r = data.xipos[b] - point
-        total += inertia_world[2, 2] + model.body_mass[b] * (r[0] ** 2 + r[1] ** 2)
-    return float(total)
+    """Yaw (vertical-axis) inertia about a point, kg m^2."""
+    return inertia_about(model, data, root, point, 2)
 
 
 def _subtree(model: mujoco.MjModel, root: int) -> list:
