@@ -74,7 +74,7 @@ class GaitConfig:
     hysteresis_mps: float = 0.04
     gait_dwell_s: float = 0.2  # a new gait must be wanted this long before it is taken
     k_theta_per_s: float = -0.5  # paper: K_theta = -0.5
-    limb_rate_hz: float = 250.0  # every 2nd balance tick at 500 Hz
+    limb_rate_hz: float = 200.0  # on average: every 2nd or 3rd balance tick at 500 Hz
 
 
 @dataclasses.dataclass(frozen=True)

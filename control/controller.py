@@ -29,6 +29,12 @@ LIMB_JOINTS = {
 }
 
 
+_TELEMETRY_KEYS = (
+    "roll_rad", "roll_rate_rps", "yaw_rate_rps", "p1y_m", "p1y_dot_mps", "p1yd_m", "v_ox_mps", "v_ry_mps",
+    "v_by_mps", "v_byd_mps", "u_mps2", "tau_drive_nm", "tau_fore_aft_nm", "delta_f_cmd_rad", "delta_r_cmd_rad",
+)
+
+
 @dataclasses.dataclass
 class Sensors:
     """What the robot measures (paper Fig. mecha_des).
@@ -114,7 +120,9 @@ class Controller:
         self.rear_steer_target_rad = self.modes.standstill_sign * HALF_PI
         self.prev_wheel_rps: float | None = None
         self.wheel_accel_rps2 = 0.0
+        self._alpha_dt, self._alpha = None, 0.0
         self.limb_clock_s = 0.0
+        self.limb_elapsed_s = 0.0
         self.support_blend = 0.0
         self.q_limb = {}
         for j in LIMBS:
@@ -123,10 +131,10 @@ class Controller:
                 q = np.array([joint_pos_rad[n] for n in LIMB_JOINTS[j]])
             else:
                 q = 0.5 * (lower + upper)
-            self.q_limb[j] = np.clip(q, lower, upper)
+            self.q_limb[j] = np.clip(q, lower, upper).tolist()
         self.neck_cmd = {"neck_yaw": 0.0, "neck_pitch": 0.0}
         self._update_joint_targets()
-        self.t = {}
+        self._t = None
         self.tau_fore_aft_nm = 0.0
 
     @property
@@ -136,8 +144,8 @@ class Controller:
     # -- one control tick ------------------------------------------------------------------
     def step(self, s: Sensors, remote: RemoteCommand, dt_s: float, support_requested: bool = False) -> Commands:
         g, c = self.geometry, self.config
-        roll, pitch, _ = roll_pitch_yaw(np.asarray(s.imu_quat_wxyz, dtype=float))
-        roll_rate, yaw_rate = euler_rates(roll, pitch, np.asarray(s.imu_gyro_rps, dtype=float))
+        roll, pitch, _ = roll_pitch_yaw(s.imu_quat_wxyz)
+        roll_rate, yaw_rate = euler_rates(roll, pitch, s.imu_gyro_rps)
         p1y, p1y_dot = standstill.p1y_from_roll(roll, roll_rate, g.l_eq_m)
         delta_r, omega_r = s.rear_steer_rad, s.rear_wheel_rps
         v_ox = g.r_r_m * omega_r * math.cos(delta_r)
@@ -203,13 +211,9 @@ class Controller:
         self._limbs(dt_s, v_ox, roll, yaw_rate, mode == SUPPORT)
 
         targets = self._joint_targets
-        self.t = {
-            "roll_rad": roll, "roll_rate_rps": roll_rate, "yaw_rate_rps": yaw_rate,
-            "p1y_m": p1y, "p1y_dot_mps": p1y_dot, "p1yd_m": p1yd, "v_ox_mps": v_ox,
-            "v_ry_mps": v_ry, "v_by_mps": v_by, "v_byd_mps": v_byd, "u_mps2": u,
-            "tau_drive_nm": tau, "tau_fore_aft_nm": self.tau_fore_aft_nm,
-            "delta_f_cmd_rad": delta_f, "delta_r_cmd_rad": self.rear_steer_target_rad,
-        }
+        # Kept as a tuple; telemetry() names it (only the publisher and the plots need the dict).
+        self._t = (roll, roll_rate, yaw_rate, p1y, p1y_dot, p1yd, v_ox, v_ry, v_by, v_byd, u, tau,
+                   self.tau_fore_aft_nm, delta_f, self.rear_steer_target_rad)
         return Commands(delta_f, self.rear_steer_target_rad, tau, targets)
 
     # -- parts ----------------------------------------------------------------------------
@@ -238,19 +242,25 @@ class Controller:
     def _filter_wheel_accel(self, omega_r: float, dt_s: float) -> None:
         if self.prev_wheel_rps is not None and dt_s > 0:
             raw = (omega_r - self.prev_wheel_rps) / dt_s
-            alpha = 1.0 - math.exp(-2.0 * math.pi * self.config.balance.wheel_accel_filter_hz * dt_s)
+            if dt_s != self._alpha_dt:  # first-order low-pass coefficient, cached per dt
+                self._alpha_dt = dt_s
+                self._alpha = 1.0 - math.exp(-2.0 * math.pi * self.config.balance.wheel_accel_filter_hz * dt_s)
+            alpha = self._alpha
             self.wheel_accel_rps2 += alpha * (raw - self.wheel_accel_rps2)
         self.prev_wheel_rps = omega_r
 
     def _limbs(self, dt_s: float, v_ox: float, roll: float, yaw_rate: float, support: bool) -> None:
         """CPG, gait, toe trajectories and IK at the limb rate."""
         c, g = self.config, self.geometry
+        # Limbs at limb_rate_hz on average: the clock carries the remainder, h is the true elapsed time.
         self.limb_clock_s += dt_s
+        self.limb_elapsed_s += dt_s
         period = 1.0 / c.gait.limb_rate_hz
         if self.limb_clock_s + 1e-12 < period:
             return
-        h = self.limb_clock_s
-        self.limb_clock_s = 0.0
+        h = self.limb_elapsed_s
+        self.limb_clock_s -= period
+        self.limb_elapsed_s = 0.0
         self.cpg.step(v_ox, h)
         tau_support = 0.5  # s, blend time into and out of the support posture
         self.support_blend += ((1.0 if support else 0.0) - self.support_blend) * min(1.0, h / tau_support)
@@ -269,7 +279,7 @@ class Controller:
                 b = self.support_blend
                 x, z, pitch = (1 - b) * x + b * xs, (1 - b) * z + b * zs, (1 - b) * pitch
             # One warm-started LM iteration per limb tick: the target moves a few mm per tick.
-            self.q_limb[j] = self.ik[j].solve(self.q_limb[j], (x, z), pitch, iterations=1)
+            self.q_limb[j] = self.ik[j].solve_list(self.q_limb[j], (x, z), pitch, iterations=1)
         self.neck_cmd = {
             "neck_yaw": neck.neck_yaw(yaw_rate, c.neck.yaw_gain_s, c.neck.yaw_limit_rad),
             "neck_pitch": neck.neck_pitch(self.cpg.theta_cpg_rad, c.neck.g_neck_rad),
@@ -281,9 +291,14 @@ class Controller:
         targets.update(self.neck_cmd)
         self._joint_targets = targets
 
+    @property
+    def t(self) -> dict:
+        """The last tick's values by name (SI units)."""
+        return dict(zip(_TELEMETRY_KEYS, self._t)) if self._t is not None else {}
+
     def telemetry(self) -> dict:
         """The controller's internal values for the state dict (all floats, SI units)."""
-        out = dict(self.t)
+        out = self.t
         out.update(
             mode=self.mode,
             gait=self.cpg.gait,

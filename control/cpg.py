@@ -113,6 +113,7 @@ class Cpg:
         self.theta_rad = {j: 0.0 for j in LIMBS}
         self.theta_d_rad = {j: 0.0 for j in LIMBS}
         self.phase_rate_rps = {j: 0.0 for j in LIMBS}
+        self._decay_dt, self._decay = None, 1.0
 
     @property
     def gait(self) -> str:
@@ -123,8 +124,11 @@ class Cpg:
         gait = self.selector.update(v_ox_mps, dt_s)
         self.theta_cpg_rad += cpg_phase_rate(abs(v_ox_mps), c.pi_over_w_traj_per_m) * dt_s
         self.theta_d_rad = desired_phases(self.theta_cpg_rad, gait)
+        if dt_s != self._decay_dt:  # exp(K_theta dt) of lag_step, cached per dt
+            self._decay_dt, self._decay = dt_s, math.exp(c.k_theta_per_s * dt_s)
         for j in LIMBS:
-            new = lag_step(self.theta_rad[j], self.theta_d_rad[j], c.k_theta_per_s, dt_s)
+            theta_d = self.theta_d_rad[j]
+            new = theta_d + (self.theta_rad[j] - theta_d) * self._decay  # = lag_step(...)
             self.phase_rate_rps[j] = (new - self.theta_rad[j]) / dt_s
             self.theta_rad[j] = new
 

@@ -144,9 +144,27 @@ class LevenbergMarquardtIK:
             w2 = self._w[2]
             ep = target_pitch_rad - a
             d = 0.5 * (w0 * ex * ex + w1 * ez * ez + w2 * ep * ep) + self.wbar_n
-            m = [[w0 * rx[i] * rx[j] + w1 * rz[i] * rz[j] + w2 + (d if i == j else 0.0) for j in range(3)] for i in range(3)]
-            b = [w0 * rx[i] * ex + w1 * rz[i] * ez + w2 * ep for i in range(3)]
-            return _solve_spd(m, b)
+            x0, x1, x2 = rx
+            z0, z1, z2 = rz
+            a00 = w0 * x0 * x0 + w1 * z0 * z0 + w2 + d
+            a01 = w0 * x0 * x1 + w1 * z0 * z1 + w2
+            a02 = w0 * x0 * x2 + w1 * z0 * z2 + w2
+            a11 = w0 * x1 * x1 + w1 * z1 * z1 + w2 + d
+            a12 = w0 * x1 * x2 + w1 * z1 * z2 + w2
+            a22 = w0 * x2 * x2 + w1 * z2 * z2 + w2 + d
+            b0 = w0 * x0 * ex + w1 * z0 * ez + w2 * ep
+            b1 = w0 * x1 * ex + w1 * z1 * ez + w2 * ep
+            b2 = w0 * x2 * ex + w1 * z2 * ez + w2 * ep
+            # Cramer's rule on the symmetric positive-definite 3x3 system.
+            c00 = a11 * a22 - a12 * a12
+            c01 = a02 * a12 - a01 * a22
+            c02 = a01 * a12 - a02 * a11
+            det = a00 * c00 + a01 * c01 + a02 * c02
+            c11 = a00 * a22 - a02 * a02
+            c12 = a01 * a02 - a00 * a12
+            c22 = a00 * a11 - a01 * a01
+            return [(c00 * b0 + c01 * b1 + c02 * b2) / det, (c01 * b0 + c11 * b1 + c12 * b2) / det,
+                    (c02 * b0 + c12 * b1 + c22 * b2) / det]
         d = 0.5 * (w0 * ex * ex + w1 * ez * ez) + self.wbar_n
         m00 = w0 * rx[0] * rx[0] + w1 * rz[0] * rz[0] + d
         m01 = w0 * rx[0] * rx[1] + w1 * rz[0] * rz[1]
@@ -162,15 +180,19 @@ class LevenbergMarquardtIK:
 
     def solve(self, q0_rad, target_xz_m, target_pitch_rad: float = 0.0, iterations: int = 3) -> np.ndarray:
         """Warm-started iterations, each projected onto the joint limits; never NaN."""
+        return np.array(self.solve_list(q0_rad, target_xz_m, target_pitch_rad, iterations))
+
+    def solve_list(self, q0_rad, target_xz_m, target_pitch_rad: float = 0.0, iterations: int = 3) -> list:
+        """`solve` on and to plain lists (the controller's limb loop)."""
         lo, hi = self._lo, self._hi
-        q = [min(max(float(v), lo[i]), hi[i]) for i, v in enumerate(q0_rad)]
+        q = [min(max(float(v), a), b) for v, a, b in zip(q0_rad, lo, hi)]
         if not (math.isfinite(target_xz_m[0]) and math.isfinite(target_xz_m[1]) and math.isfinite(target_pitch_rad)):
-            return np.array(q)
+            return q
         step = self._step_unrolled if len(q) in (2, 3) and (len(q) == 3) == self.track_pitch else self._step
         for _ in range(iterations):
             dq = step(q, target_xz_m, target_pitch_rad)
             if not all(math.isfinite(v) for v in dq):
                 break
-            q = [min(max(q[i] + dq[i], lo[i]), hi[i]) for i in range(len(q))]
-        return np.array(q)
+            q = [min(max(v + dv, a), b) for v, dv, a, b in zip(q, dq, lo, hi)]
+        return q
 

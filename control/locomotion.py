@@ -6,8 +6,8 @@ Eq. (K_P) place the closed-loop poles at lambda1, lambda2 and -omega.
 
 from __future__ import annotations
 
-import dataclasses
 import math
+import typing
 
 import numpy as np
 
@@ -34,8 +34,9 @@ def v_by(p1y_dot_mps: float, v_ry_mps: float, l_m: float, l_f_m: float) -> float
     return p1y_dot_mps + (l_f_m / l_m) * v_ry_mps
 
 
-@dataclasses.dataclass(frozen=True)
-class RunningGains:
+class RunningGains(typing.NamedTuple):
+    """K_P, K_V, K_ry of Eq. (K_P) (a NamedTuple: built at every control tick)."""
+
     k_p: float
     k_v: float
     k_ry: float

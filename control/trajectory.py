@@ -11,18 +11,15 @@ walkers) and shape the forelimb's sole pitch theta_yd for a toe-first contact.
 
 from __future__ import annotations
 
-import dataclasses
 import math
-
-import numpy as np
+import typing
 
 from control.config import TrajectoryConfig
 
 TWO_PI = 2.0 * math.pi
 
 
-@dataclasses.dataclass(frozen=True)
-class ToeTarget:
+class ToeTarget(typing.NamedTuple):
     """Desired P_a position (x_m, z_m) relative to the limb root, sole pitch (rad), stance flag."""
 
     x_m: float
@@ -40,9 +37,20 @@ def in_stance(theta_rad: float, duty_factor: float = 0.5) -> bool:
     return cycle_fraction(theta_rad) < duty_factor
 
 
+def _interp(x: float, xs: tuple, ys: tuple) -> float:
+    """np.interp for one scalar (numpy's call overhead is 20x the work for five points)."""
+    if x <= xs[0]:
+        return ys[0]
+    for i in range(1, len(xs)):
+        if x <= xs[i]:
+            x0, x1 = xs[i - 1], xs[i]
+            return ys[i - 1] + (ys[i] - ys[i - 1]) * (x - x0) / (x1 - x0)
+    return ys[-1]
+
+
 def _hind_time_warp(sigma: float, peak_fraction: float) -> float:
     """Interpolation points (0,0), (peak_fraction, 0.5), (1,1): piecewise-linear warp."""
-    return float(np.interp(sigma, [0.0, peak_fraction, 1.0], [0.0, 0.5, 1.0]))
+    return _interp(sigma, (0.0, peak_fraction, 1.0), (0.0, 0.5, 1.0))
 
 
 # Forelimb sole-pitch interpolation points over the swing (fraction, pitch / touchdown pitch).
@@ -79,7 +87,7 @@ def toe_target(theta_rad: float, depth_m: float, fore: bool, config: TrajectoryC
             c.sole_pitch_touchdown_rad,
             c.sole_pitch_touchdown_rad,
         )
-        pitch = float(np.interp(sigma, _FORE_PITCH_SIGMA, pitch_points))
+        pitch = _interp(sigma, _FORE_PITCH_SIGMA, pitch_points)
     else:
         height = c.swing_height_hind_m * math.sin(math.pi * _hind_time_warp(sigma, c.hind_swing_peak_fraction))
         pitch = 0.0

@@ -32,7 +32,7 @@ ax.axis("off")
 ax.set_title("Koraidon twin: processes (started by `make run` = python -m server) and Zenoh topics, all on 127.0.0.1", fontsize=11)
 
 box(ax, 0.3, 4.1, 3.8, 2.7, "twin  (python -m twin)", [
-    "Twin: MuJoCo physics at 1 kHz", "control/: balance 500 Hz,", "  limbs and neck 250 Hz (numpy)",
+    "Twin: MuJoCo physics at 1 kHz", "control/: balance 500 Hz,", "  limbs and neck 200 Hz (numpy)",
     "sensor layer: noise, bias, latency", "paced to wall time (--speed)", "Zenoh router tcp/127.0.0.1:7447",
     "watchdogs 0.5 s; NaN -> reset", "model queryable, liveliness token"], "#fde2dc")
 box(ax, 7.9, 4.1, 3.8, 2.7, "api  (python -m server.api)", [

@@ -17,7 +17,6 @@ import mujoco
 import numpy as np
 
 from control.controller import Sensors
-from control.rotations import quat_mul
 
 LIMB_AND_NECK_JOINTS = (
     "lf_shoulder", "lf_elbow", "lf_foot", "rf_shoulder", "rf_elbow", "rf_foot",
@@ -60,7 +59,7 @@ class SensorLayer:
         self._front = adr("front_steer_pos")
         self._rear = adr("rear_steer_pos")
         self._wheel = adr("rear_wheel_vel")
-        self._joints = [(j, adr(f"{j}_pos")) for j in LIMB_AND_NECK_JOINTS]
+        self._joint_adr = np.array([adr(f"{j}_pos") for j in LIMB_AND_NECK_JOINTS])
         self._queue: collections.deque = collections.deque(maxlen=config.latency_steps + 1)
 
     def reset(self) -> None:
@@ -73,14 +72,16 @@ class SensorLayer:
         # One draw per sample for every channel: [roll, gyro x3, encoders x14, wheel, grip x2].
         n = self.rng.standard_normal(21)
         q = self._quat
-        quat = np.array(sd[q:q + 4])
-        droll = c.imu_roll_bias_rad + c.imu_roll_noise_rad * n[0]
-        if droll:
-            quat = quat_mul(quat, np.array([math.cos(droll / 2), math.sin(droll / 2), 0.0, 0.0]))
+        w, x, y, z = sd[q:q + 4].tolist()
+        droll = c.imu_roll_bias_rad + c.imu_roll_noise_rad * float(n[0])
+        if droll:  # the attitude error as a small rotation about the body x axis: q * (cos, sin, 0, 0)
+            ch, sh = math.cos(droll / 2), math.sin(droll / 2)
+            w, x, y, z = w * ch - x * sh, x * ch + w * sh, y * ch + z * sh, z * ch - y * sh
+        quat = (w, x, y, z)
         g = self._gyro
-        gyro = np.array(sd[g:g + 3]) + c.gyro_bias_rps + c.gyro_noise_rps * n[1:4]
+        gyro = (sd[g:g + 3] + c.gyro_bias_rps + c.gyro_noise_rps * n[1:4]).tolist()
         enc = c.encoder_noise_rad
-        joints = {name: float(sd[a]) + enc * float(n[6 + i]) for i, (name, a) in enumerate(self._joints)}
+        joints = dict(zip(LIMB_AND_NECK_JOINTS, (sd[self._joint_adr] + enc * n[6:18]).tolist()))
         sample = Sensors(
             imu_quat_wxyz=quat,
             imu_gyro_rps=gyro,

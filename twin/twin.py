@@ -112,13 +112,16 @@ class Twin:
         mujoco.mj_resetDataKeyframe(self.model, self.data, self.model.keyframe(key).id)
         mujoco.mj_forward(self.model, self.data)
         self.sensors = SensorLayer(self.model, self.sensor_config, self.seed)
-        joints = {n: float(self.data.qpos[a]) for n, a in self._joint_qadr.items()}
-        self.controller.reset(standstill_sign=standstill_sign, joint_pos_rad=joints)
+        # The IK starts from the measured motor angles, as on the robot.
+        measured = self.sensors.measure(self.data, 0.0, 0.0)
+        self.controller.reset(standstill_sign=standstill_sign, joint_pos_rad=measured.joint_pos_rad)
         self.rider_input = RiderInput()
         self.remote = RemoteCommand()
         self.support_requested = False
         self._push_force = np.zeros(3)
         self._push_until_s = -1.0
+        self._pushed = False
+        self._last_targets = None
         self.seq = 0
         self._tick = 0
         self.outrigger_events = 0
@@ -178,14 +181,20 @@ class Twin:
         ctrl[a["front_steer"]] = cmd.front_steer_rad
         ctrl[a["rear_steer"]] = cmd.rear_steer_rad
         ctrl[a["rear_wheel"]] = cmd.rear_wheel_torque_nm
-        for name, q in cmd.joint_targets_rad.items():
-            ctrl[a[name]] = q
+        targets = cmd.joint_targets_rad
+        if targets is not self._last_targets:  # the limbs' targets change at the limb rate only
+            self._last_targets = targets
+            names = list(targets)
+            ctrl[[a[n] for n in names]] = [targets[n] for n in names]
         if self.rider_present:
             ctrl[a["rider_lean"]] = self.rider_input.lean_rad
 
     def _physics_step(self) -> None:
         d = self.data
-        d.xfrc_applied[self._torso, :3] = self._push_force if d.time < self._push_until_s else 0.0
+        pushing = d.time < self._push_until_s
+        if pushing or self._pushed:  # write the force only while it is on, and once to clear it
+            d.xfrc_applied[self._torso, :3] = self._push_force if pushing else 0.0
+            self._pushed = pushing
         if self._tick % self.control_decimation == 0:
             r = self.rider_input
             s = self.sensors.measure(d, r.steer, r.throttle)
@@ -197,13 +206,8 @@ class Twin:
 
     def _check_contacts(self) -> None:
         d = self.data
-        touching = False
         ids = self._outrigger_ids
-        for i in range(d.ncon):
-            c = d.contact[i]
-            if c.geom1 in ids or c.geom2 in ids:
-                touching = True
-                break
+        touching = d.ncon > 0 and any(g in ids for g in d.contact.geom[: d.ncon].ravel().tolist())
         if touching and not self._outrigger_contact:
             self.outrigger_events += 1
             self.events.append({"type": "outrigger_contact", "t": d.time})
