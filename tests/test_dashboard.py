@@ -188,3 +188,14 @@ def test_closing_the_page_while_throttle_is_held_lets_the_watchdog_brake(service
     assert _wait(lambda: any(e["type"] == "watchdog" for e in events_since(service, seq)), 3)
     assert _wait(lambda: service.state()["mode"] == "standstill", 20), service.state()["mode"]
     assert service.state()["outrigger_events"] == 0
+
+
+def test_a_command_while_the_twin_is_offline_shows_the_503_message(service, page):
+    """Last in this module: it kills the twin (the launcher brings it back)."""
+    service.child(" -m twin").kill()
+    assert _wait(lambda: page.locator("#online.off").count() == 1, 5)
+    page.locator("#reset").click()
+    err = page.locator("[data-testid=error]").filter(has_text="503").first
+    err.wait_for(timeout=5000)
+    assert "offline" in err.inner_text()
+    assert _wait(lambda: service.client.get("/api/health").json()["twin"] == "online", 40)

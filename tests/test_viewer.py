@@ -96,3 +96,25 @@ def test_the_view_renders_the_robot_in_headless_chromium(artifacts_dir):
         assert red > 0.01, red  # the red body is on screen
     finally:
         assert service.stop() < 5.0
+
+
+def test_the_view_says_twin_offline_and_recovers_by_itself():
+    service = Service(viewer=True)
+    try:
+        service.wait_online()
+        url = None
+        deadline = time.monotonic() + 30
+        while time.monotonic() < deadline and not url:
+            url = service.client.get("/api/health").json().get("viewer_url")
+            time.sleep(0.2)
+        with launch_chromium() as browser:
+            page = browser.new_page()
+            page.goto(url)
+            page.get_by_text("standstill").first.wait_for(timeout=30000)
+            service.child(" -m twin").kill()
+            page.get_by_text("Twin offline").first.wait_for(timeout=10000)
+            # The launcher restarts the twin; the view comes back without a reload.
+            page.get_by_text("standstill").first.wait_for(timeout=40000)
+            assert page.get_by_text("Twin offline").count() == 0
+    finally:
+        assert service.stop() < 5.0
