@@ -94,7 +94,9 @@ class TrajectoryConfig:
     l_clr_m: float = -0.05  # paper: l_clr = -0.05 m (sole 0.05 m above the ground)
     sole_pitch_touchdown_rad: float = 0.30  # toe-down before contact: toe-first forelimbs
     sole_pitch_liftoff_rad: float = -0.25  # heel-up at lift-off
-    support_depth_extra_m: float = 0.07  # support posture: feet pressed to the ground
+    # Support posture: feet 2 mm into the ground (they hover 0.05 m above it in stance), carrying
+    # about a quarter of the weight while the tyres keep enough load for the balance law.
+    support_depth_extra_m: float = 0.052
 
 
 @dataclasses.dataclass(frozen=True)

@@ -165,6 +165,10 @@ class Controller:
             steer_in = s.grip_steer
         else:
             tau_demand, wants_motion, steer_in = 0.0, False, 0.0
+        if self.support_blend > 0.02 and self.mode in (STANDSTILL, SUPPORT):
+            # The feet are still (partly) on the ground after the support posture: no start
+            # until they are up, or the wheel would drive against the limbs' grip.
+            wants_motion = False
         p1yd = inputs.desired_p1y(self.rider_present, use_remote, remote.p1yd_m, c.drive)
         delta_f = inputs.front_steer_from_grip(steer_in, c.drive)
 

@@ -15,9 +15,9 @@ contact), the polar coordinates of V_r must move as
 At delta_r = +-pi/2 with a_x = 0 this is the standstill law exactly; near
 delta_r = 0 it is the steering-rate law without the omega_r_dot term. In
 between, the wheel turns toward the direction it must push, so starting and
-stopping never trade balance for speed. v_w is floored (sign kept) like in
-control/locomotion.steering_rate, and a weak pull toward the mode's goal
-angle guarantees progress when both accelerations vanish.
+stopping never trade balance for speed. |v_w| is floored at a small forward
+speed, and a weak pull toward the mode's goal angle guarantees progress when
+both accelerations vanish.
 """
 
 from __future__ import annotations
@@ -40,6 +40,8 @@ def vectoring(
     v_w_dot = c * a_x_mps2 + s * a_y_mps2
     v = wheel_speed_mps
     if abs(v) < min_speed_mps:
-        v = math.copysign(min_speed_mps, v if v != 0.0 else 1.0)
+        # Nearly still: take the forward direction. (Keeping the sign of a small backward
+        # creep would turn the wheel the wrong way and lock the start at delta_r = pi/2.)
+        v = min_speed_mps
     rate = (-s * a_x_mps2 + c * a_y_mps2) / v + goal_gain_per_s * (goal_rad - delta_r_rad)
     return v_w_dot, max(-rate_limit_rps, min(rate_limit_rps, rate))

@@ -158,3 +158,41 @@ def test_a_non_finite_simulation_state_resets_to_standstill_with_an_event():
     assert s["mode"] == "standstill" and s["t"] < 0.1
     assert all(math.isfinite(x) for x in s["base"]["pos_m"])
     assert any(e["type"] == "nonfinite_reset" for e in t.drain_events())
+
+
+def test_support_posture_puts_the_feet_down_ignores_throttle_and_releases_into_a_clean_start():
+    t = Twin()
+    t.step(1.0)
+    t.set_support(True)
+    t.set_rider(throttle=0.5)  # mounting: the grip is pulled by accident
+    s = t.step(2.0)
+    m, d = t.model, t.data
+    soles = {m.geom(n).id for n in ("lf_sole", "rf_sole", "lh_sole", "rh_sole")}
+    touching = {int(g) for pair in d.contact.geom[: d.ncon] for g in pair} & soles
+    assert s["mode"] == "support" and touching == soles
+    assert abs(s["v_ox_mps"]) < 0.05 and abs(s["roll_rad"]) < 0.01
+    t.set_support(False)
+    peak = 0.0
+    for _ in range(40):
+        s = t.step(0.1)
+        peak = max(peak, abs(s["roll_rad"]))
+    assert s["mode"] == "locomotion" and s["v_ox_mps"] > 0.3
+    assert peak < 0.03 and s["outrigger_events"] == 0
+
+
+def test_steering_the_grip_bar_left_turns_left():
+    t = Twin()
+    t.set_rider(throttle=0.5)
+    t.step(3.0)
+    t.set_rider(throttle=0.3, steer=0.6)
+    s = t.step(2.0)
+    assert s["delta_f_rad"] > 0.05 and s["yaw_rate_rps"] > 0.2
+    assert s["outrigger_events"] == 0
+
+
+def test_a_start_with_the_wheel_creeping_backward_still_gets_going():
+    t = Twin()
+    t.data.qvel[t.model.joint("rear_wheel").dofadr[0]] = -0.5
+    t.set_rider(throttle=0.5)
+    s = t.step(3.0)
+    assert s["mode"] == "locomotion" and s["v_ox_mps"] > 0.5
