@@ -190,6 +190,43 @@ def test_closing_the_page_while_throttle_is_held_lets_the_watchdog_brake(service
     assert service.state()["outrigger_events"] == 0
 
 
+
+def test_a_gamepad_stick_drives_through_the_gamepad_api(service, page):
+    """A stand-in gamepad (this machine has none): the page must read navigator.getGamepads()."""
+    page.evaluate("""() => {
+        const pad = { index: 0, id: "test pad", connected: true, axes: [0, -0.8, 0, 0], buttons: [] };
+        navigator.getGamepads = () => [pad];
+        const ev = new Event("gamepadconnected"); ev.gamepad = pad; window.dispatchEvent(ev);
+        window.__pad = pad;
+    }""")
+    assert "test pad" in page.locator("#gamepad").inner_text()
+    try:
+        assert _wait(lambda: service.state()["v_ox_mps"] > 0.4, 12), service.state()["v_ox_mps"]
+        assert service.state()["rider"]["throttle"] == pytest.approx(0.8, abs=0.05)
+    finally:
+        page.evaluate("() => { window.__pad.axes[1] = 0; }")
+    assert _wait(lambda: service.state()["rider"]["throttle"] == 0.0, 3)
+
+
+def test_a_touch_drag_on_the_joystick_drives(service, page):
+    """Touch input through Chromium's DevTools protocol (a finger on a tablet)."""
+    cdp = page.context.new_cdp_session(page)
+    x, y = _joystick_centre(page)
+
+    def touch(kind, px, py):
+        points = [] if kind == "touchEnd" else [{"x": px, "y": py, "id": 1}]
+        cdp.send("Input.dispatchTouchEvent", {"type": kind, "touchPoints": points})
+
+    touch("touchStart", x, y)
+    for k in range(1, 6):
+        touch("touchMove", x, y - 10 * k)
+    try:
+        assert _wait(lambda: service.state()["rider"]["throttle"] > 0.3, 5), service.state()["rider"]
+        assert _wait(lambda: service.state()["v_ox_mps"] > 0.3, 12)
+    finally:
+        touch("touchEnd", x, y - 50)
+    assert _wait(lambda: service.state()["rider"]["throttle"] == 0.0, 3)
+
 def test_a_command_while_the_twin_is_offline_shows_the_503_message(service, page):
     """Last in this module: it kills the twin (the launcher brings it back)."""
     service.child(" -m twin").kill()
