@@ -227,8 +227,9 @@ class Controller:
         # N m of wheel torque per m/s^2 of rear-contact acceleration, along x and along y.
         mx_r, my_r = g.m_forward_kg * g.r_r_m, g.m_lateral_rear_kg * g.r_r_m
         if self.modes.direction == "start":
+            # Starting: drive (capped) or coast; a brake request while starting is not a start.
             cap = c.mode.transition_forward_torque_max_nm
-            a_x = max(-cap, min(cap, tau_demand)) / mx_r
+            a_x = max(0.0, min(cap, tau_demand)) / mx_r
         else:
             a_x = -c.mode.stop_brake_gain_nm_per_mps * v_ox / mx_r
         goal = self.modes.standstill_goal(self.rear_steer_target_rad)

@@ -1,6 +1,7 @@
 """The balance mode state machine (paper Sec. IV and Fig. control_mode; the figure is missing).
 
     standstill --(motion requested)--> transition(start) --(V_ox and |delta_r| in range)--> locomotion
+    transition (either direction) --(V_ox >= 0.2 m/s, |delta_r| <= 0.6 rad)--> locomotion
     locomotion --(no drive, V_ox low)--> transition(stop) --(|delta_r| = pi/2)--> standstill
     standstill <--(support requested / released)--> support
 
@@ -53,10 +54,12 @@ class ModeMachine:
         elif m == SUPPORT:
             if not support_requested:
                 m = STANDSTILL
+        elif m == TRANSITION and self.locomotion_law_allowed(v_ox_mps, delta_r_rad):
+            # Rolling fast enough with the wheel near straight: the locomotion law takes over in
+            # either direction of travel between the modes (its own stop path handles braking).
+            m, self.direction = LOCOMOTION, "none"
         elif m == TRANSITION and self.direction == "start":
-            if self.locomotion_law_allowed(v_ox_mps, delta_r_rad):
-                m, self.direction = LOCOMOTION, "none"
-            elif not wants_motion and v_ox_mps < c.locomotion_off_speed_mps:
+            if not wants_motion and v_ox_mps < c.locomotion_off_speed_mps:
                 self.direction = "stop"
         elif m == TRANSITION and self.direction == "stop":
             if wants_motion:

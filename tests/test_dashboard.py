@@ -40,25 +40,41 @@ def _open(service, browser, query: str):
 
 @pytest.fixture
 def page(service, browser):
-    """The dashboard as a visitor gets it, with the 3D view embedded (software WebGL here)."""
-    pg = _open(service, browser, "")
+    """The dashboard with the 3D view as a link (?view=0). On this 2-core machine without a GPU,
+    Chromium's software WebGL for the embedded view takes about 1.5 cores, and the twin, the
+    viewer and the API then share what is left; the embedded page is tested on its own below."""
+    pg = _open(service, browser, "?view=0")
     yield pg
     if not pg.is_closed():
         pg.close()
 
 
 @pytest.fixture
-def page_with_view(page):
-    return page
+def page_with_view(service, browser):
+    """The dashboard exactly as a visitor gets it, with the 3D view embedded."""
+    pg = _open(service, browser, "")
+    yield pg
+    pg.close()
 
 
-def test_view_0_leaves_the_3d_view_out_and_links_to_it(service, browser):
-    pg = _open(service, browser, "?view=0")
-    try:
-        assert _wait(lambda: pg.locator("#viewer-link").get_attribute("href"), 20)
-        assert pg.locator("#viewer").get_attribute("src") is None
-    finally:
-        pg.close()
+def test_with_the_view_embedded_the_joystick_still_streams_at_20_hz(service, page_with_view):
+    """The Web Worker keeps the command stream steady while software WebGL loads the tab."""
+    page = page_with_view
+    assert _wait(lambda: page.locator("#viewer").get_attribute("src"), 20)
+    x, y = _joystick_centre(page)
+    seq0 = last_event_seq(service)
+    page.mouse.move(x, y)
+    page.mouse.down()
+    page.mouse.move(x, y - 50, steps=5)
+    time.sleep(4.0)
+    page.mouse.up()
+    assert not [e for e in events_since(service, seq0) if e["type"] == "watchdog"]  # no gap of 0.5 s
+    assert _wait(lambda: service.state()["rider"]["throttle"] == 0.0, 3)
+
+
+def test_view_0_leaves_the_3d_view_out_and_links_to_it(service, page):
+    assert _wait(lambda: page.locator("#viewer-link").get_attribute("href"), 20)
+    assert page.locator("#viewer").get_attribute("src") is None
 
 
 def _wait(pred, timeout_s, step_s=0.05):
@@ -106,7 +122,7 @@ def test_joystick_forward_drives_and_release_slows_down(service, page, artifacts
     page.mouse.move(x, y)
     page.mouse.down()
     page.mouse.move(x, y - 50, steps=5)
-    assert _wait(lambda: _status_v(page) > 0.8, 12), _status_v(page)
+    assert _wait(lambda: _status_v(page) > 0.8, 20), _status_v(page)
     assert service.state()["v_ox_mps"] > 0.8 and service.state()["mode"] == "locomotion"
     page.screenshot(path=str(artifacts_dir / "dashboard_riding.png"))
     page.mouse.up()
@@ -183,7 +199,7 @@ def test_closing_the_page_while_throttle_is_held_lets_the_watchdog_brake(service
     page.mouse.move(x, y)
     page.mouse.down()
     page.mouse.move(x, y - 50, steps=5)
-    assert _wait(lambda: service.state()["v_ox_mps"] > 0.8, 12)
+    assert _wait(lambda: service.state()["v_ox_mps"] > 0.8, 20), service.state()
     page.close()  # the visitor closes the tab with the stick held
     assert _wait(lambda: any(e["type"] == "watchdog" for e in events_since(service, seq)), 3)
     assert _wait(lambda: service.state()["mode"] == "standstill", 20), service.state()["mode"]

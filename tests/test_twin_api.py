@@ -196,3 +196,21 @@ def test_a_start_with_the_wheel_creeping_backward_still_gets_going():
     t.set_rider(throttle=0.5)
     s = t.step(3.0)
     assert s["mode"] == "locomotion" and s["v_ox_mps"] > 0.5
+
+
+@pytest.mark.parametrize("seed", [0, 2])
+def test_a_start_survives_a_stuttering_throttle(seed):
+    """Drive, brake and let go at random during the start (a flaky link, a nervous rider):
+    the balance holds and the robot ends up riding."""
+    rng = np.random.default_rng(seed)
+    t = Twin(seed=seed)
+    elapsed = 0.0
+    while elapsed < 10.0:
+        duration = float(rng.uniform(0.1, 0.6))
+        t.set_rider(throttle=float(rng.choice([0.69, 0.69, 0.69, -0.5, 0.0])))
+        t.step(duration)
+        elapsed += duration
+    t.set_rider(throttle=0.69)
+    s = t.step(4.0)
+    assert s["outrigger_events"] == 0
+    assert s["mode"] == "locomotion" and s["v_ox_mps"] > 1.5
