@@ -72,12 +72,7 @@ def run(short: bool = False, browser: bool = True) -> dict:
     service = Service(viewer=True)
     try:
         service.wait_online()
-        url = None
-        for _ in range(100):
-            url = service.client.get("/api/health").json().get("viewer_url")
-            if url:
-                break
-            time.sleep(0.1)
+        url = service.viewer_url()
         stop, started = threading.Event(), threading.Event()
         if browser and url:
             threading.Thread(target=_browser_on_viewer, args=(url, stop, started), daemon=True).start()

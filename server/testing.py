@@ -68,6 +68,16 @@ class Service:
             time.sleep(0.1)
         raise AssertionError(f"service not online after {timeout_s} s (last {last}):\n{self.logs()}")
 
+    def viewer_url(self, timeout_s: float = 30.0) -> str | None:
+        """The 3D view's real URL as /api/health reports it (None if it never comes up)."""
+        deadline = time.monotonic() + timeout_s
+        while time.monotonic() < deadline:
+            url = self.client.get("/api/health").json().get("viewer_url")
+            if url:
+                return url
+            time.sleep(0.2)
+        return None
+
     def state(self) -> dict:
         r = self.client.get("/api/state")
         r.raise_for_status()

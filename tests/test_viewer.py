@@ -71,11 +71,7 @@ def test_the_view_renders_the_robot_in_headless_chromium(artifacts_dir):
     service = Service(viewer=True)
     try:
         service.wait_online()
-        url = None
-        deadline = time.monotonic() + 30
-        while time.monotonic() < deadline and not url:
-            url = service.client.get("/api/health").json().get("viewer_url")
-            time.sleep(0.2)
+        url = service.viewer_url()
         assert url, service.logs()
         with launch_chromium() as browser:
             page = browser.new_page()
@@ -102,11 +98,7 @@ def test_the_view_says_twin_offline_and_recovers_by_itself():
     service = Service(viewer=True)
     try:
         service.wait_online()
-        url = None
-        deadline = time.monotonic() + 30
-        while time.monotonic() < deadline and not url:
-            url = service.client.get("/api/health").json().get("viewer_url")
-            time.sleep(0.2)
+        url = service.viewer_url()
         with launch_chromium() as browser:
             page = browser.new_page()
             page.goto(url)
