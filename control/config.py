@@ -158,7 +158,6 @@ class ModeConfig:
     """The mode state machine (ours: the paper's Fig. 5 is missing)."""
 
     throttle_start: float = 0.05  # throttle that starts the standstill -> locomotion transition
-    transition_steer_rate_rps: float = 3.0  # delta_r travel rate between +-pi/2 and the running range
     locomotion_on_speed_mps: float = 0.2  # enter the locomotion law above this
     locomotion_on_steer_rad: float = 0.6  # ... and with |delta_r| below this (cos 0.83: the law is well-conditioned)
     locomotion_off_speed_mps: float = 0.15  # below this with no throttle: go back to standstill

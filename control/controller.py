@@ -16,7 +16,7 @@ from control import clearance, fore_aft, inputs, locomotion, neck, standstill
 from control.config import FORELIMBS, LIMBS, ControlConfig, RobotGeometry, speed_limit_mps
 from control.cpg import Cpg
 from control.ik import LevenbergMarquardtIK
-from control.mode import HALF_PI, LOCOMOTION, STANDSTILL, SUPPORT, TRANSITION, ModeMachine
+from control.mode import HALF_PI, LOCOMOTION, SUPPORT, TRANSITION, ModeMachine
 from control.trajectory import in_stance, toe_target
 from control.transition import vectoring
 from control.vef import VirtualExternalForce, v_by_model_dot
@@ -165,15 +165,11 @@ class Controller:
             steer_in = s.grip_steer
         else:
             tau_demand, wants_motion, steer_in = 0.0, False, 0.0
-        if self.support_blend > 0.02 and self.mode in (STANDSTILL, SUPPORT):
-            # The feet are still (partly) on the ground after the support posture: no start
-            # until they are up, or the wheel would drive against the limbs' grip.
-            wants_motion = False
         p1yd = inputs.desired_p1y(self.rider_present, use_remote, remote.p1yd_m, c.drive)
         delta_f = inputs.front_steer_from_grip(steer_in, c.drive)
 
         prev_mode = self.mode
-        mode = self.modes.update(wants_motion, v_ox, delta_r, support_requested)
+        mode = self.modes.update(wants_motion, v_ox, delta_r, support_requested, feet_down=self.support_blend > 0.02)
         if mode == LOCOMOTION and prev_mode != LOCOMOTION:
             self.vef.reset(v_by)
             self.rear_steer_target_rad = delta_r

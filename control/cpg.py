@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import math
 
-import numpy as np
 
 from control.config import LIMBS, GaitConfig
 
@@ -131,6 +130,3 @@ class Cpg:
             new = theta_d + (self.theta_rad[j] - theta_d) * self._decay  # = lag_step(...)
             self.phase_rate_rps[j] = (new - self.theta_rad[j]) / dt_s
             self.theta_rad[j] = new
-
-    def phase_array(self) -> np.ndarray:
-        return np.array([self.theta_rad[j] for j in LIMBS])

@@ -43,13 +43,17 @@ class ModeMachine:
         c = self.config
         return v_ox_mps >= c.locomotion_on_speed_mps and abs(delta_r_rad) <= c.locomotion_on_steer_rad
 
-    def update(self, wants_motion: bool, v_ox_mps: float, delta_r_rad: float, support_requested: bool = False) -> str:
+    def update(
+        self, wants_motion: bool, v_ox_mps: float, delta_r_rad: float, support_requested: bool = False, feet_down: bool = False
+    ) -> str:
+        """Advance the machine. `feet_down`: the limbs are still (partly) on the ground after the
+        support posture; no start until they are up, or the wheel would drive against their grip."""
         c = self.config
         m = self.mode
         if m == STANDSTILL:
             if support_requested:
                 m = SUPPORT
-            elif wants_motion:
+            elif wants_motion and not feet_down:
                 m, self.direction = TRANSITION, "start"
         elif m == SUPPORT:
             if not support_requested:

@@ -16,7 +16,7 @@ import sys
 import threading
 import time
 
-from twin.bus import DEFAULT_ENDPOINT, DEFAULT_PREFIX, BackgroundSession, Topics, encode, zenoh_config
+from twin.bus import BackgroundSession, Topics, encode, zenoh_config
 
 STOP_GRACE_S = 3.5  # SIGTERM, then SIGKILL: all children gone well within 5 s
 BACKOFF_S = (0.5, 1.0, 2.0, 4.0, 8.0)

@@ -129,3 +129,9 @@ def test_every_equation_function_cites_the_paper():
     readme = (CONTROL_DIR / "README.md").read_text()
     for label in labels:
         assert label in readme, label
+
+
+def test_no_start_while_the_feet_are_still_down_after_the_support_posture():
+    m = ModeMachine(ModeConfig())
+    assert m.update(True, 0.0, HALF_PI, feet_down=True) == STANDSTILL
+    assert m.update(True, 0.0, HALF_PI, feet_down=False) == TRANSITION

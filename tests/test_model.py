@@ -10,7 +10,6 @@ import pytest
 
 from twin.model import load_model, table1
 from twin.model.loader import MODEL_DIR
-from twin.model.table1 import roll_inertia_about
 
 VARIANTS = [pytest.param(True, id="rider"), pytest.param(False, id="riderless")]
 

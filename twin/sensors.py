@@ -62,9 +62,6 @@ class SensorLayer:
         self._joint_adr = np.array([adr(f"{j}_pos") for j in LIMB_AND_NECK_JOINTS])
         self._queue: collections.deque = collections.deque(maxlen=config.latency_steps + 1)
 
-    def reset(self) -> None:
-        self._queue.clear()
-
     def measure(self, data: mujoco.MjData, grip_steer: float, grip_pull: float) -> Sensors:
         """Sample now; return the sample of `latency_steps` calls ago (the oldest while filling)."""
         c = self.config

@@ -16,11 +16,11 @@ LIMB_KEYS = ("LF", "RF", "LH", "RH")
 
 
 def build_state(tw) -> dict:
-    d, m = tw.data, tw.model
+    d = tw.data
     t = tw.controller.telemetry()
     truth = tw.truth()
     joints = {n: float(d.qpos[a]) for n, a in tw._joint_qadr.items()}
-    omega_r = float(d.qvel[m.joint("rear_wheel").dofadr[0]])
+    omega_r = float(d.qvel[tw.rear_wheel_dof])
     return {
         "schema": STATE_SCHEMA_VERSION,
         "t": float(d.time),

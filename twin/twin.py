@@ -22,12 +22,11 @@ import numpy as np
 
 from control.config import ControlConfig
 from control.controller import Controller, RemoteCommand, roll_pitch_yaw
-from control.mode import HALF_PI
 from twin.geometry import robot_geometry
 from twin.model.loader import DEFAULT_RIDER_MASS_KG, load_model
 from twin.model.table1 import table1
 from twin.sensors import SensorConfig, SensorLayer
-from twin.state import STATE_SCHEMA_VERSION
+from twin.state import STATE_SCHEMA_VERSION, build_state
 
 from twin.limits import (  # noqa: E402
     LEAN_RANGE_RAD,
@@ -103,6 +102,7 @@ class Twin:
         self._outrigger_ids = (m.geom("outrigger_left").id, m.geom("outrigger_right").id)
         self._joint_names = [m.joint(i).name for i in range(m.njnt) if m.jnt_type[i] == mujoco.mjtJoint.mjJNT_HINGE]
         self._joint_qadr = {n: int(m.joint(n).qposadr[0]) for n in self._joint_names}
+        self.rear_wheel_dof = int(m.joint("rear_wheel").dofadr[0])
         self.reset()
 
     # -- commands ------------------------------------------------------------------------
@@ -255,15 +255,12 @@ class Twin:
         # World linear velocity of the trunk, in the heading frame.
         vx, vy = d.qvel[0], d.qvel[1]
         v_fwd = math.cos(yaw) * vx + math.sin(yaw) * vy
-        yaw_rate = float(d.qvel[5])  # body z rate ~ yaw rate for small roll/pitch
         rot = d.xmat[self._torso].reshape(3, 3)
-        yaw_rate = float((rot @ d.qvel[3:6])[2])
+        yaw_rate = float((rot @ d.qvel[3:6])[2])  # body angular velocity in the world, z
         return {"roll_rad": roll, "pitch_rad": pitch, "yaw_rad": yaw, "yaw_rate_rps": yaw_rate, "v_fwd_mps": v_fwd}
 
     def state(self) -> dict:
-        from twin.state import build_state
-
         return build_state(self)
 
 
-__all__ = ["Twin", "HALF_PI", "STATE_SCHEMA_VERSION"]
+__all__ = ["Twin", "STATE_SCHEMA_VERSION"]

@@ -8,7 +8,6 @@ Collision duplicates of visual geoms are added hidden, so every geom has a node.
 from __future__ import annotations
 
 import math
-import threading
 
 import numpy as np
 import trimesh
@@ -75,7 +74,6 @@ class RobotScene:
         self.root = root
         self.model = model
         self.kin = Kinematics(model)
-        self.lock = threading.Lock()
         scene = server.scene
         self.body_frames = {}
         for b in model["bodies"][1:]:
@@ -101,6 +99,7 @@ class RobotScene:
                                                     colors=(30, 30, 220), thickness=3.0, thickness_units="screen")
         self.trail: list = []
         self.trail_node = None
+        self.posed = None  # the state last drawn (a new scene must be posed even with no new state)
         self._front = self._geom_id("front_tyre")
         self._rear = self._geom_id("rear_tyre")
 
@@ -109,9 +108,6 @@ class RobotScene:
             if g["name"] == name:
                 return g["id"]
         return None
-
-    def body_world_poses(self, state: dict):
-        return self.kin.body_poses(state)
 
     def update(self, state: dict) -> None:
         """Pose every body, colour the feet by stance, move the CoM marker and support line."""

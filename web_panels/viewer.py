@@ -164,7 +164,7 @@ class Viewer:
     def run(self) -> None:
         period = 1.0 / FRAME_HZ
         next_panel = next_trail = 0.0
-        last_seq = None
+        last_raw, state = None, None
         fps_t0, fps_n = time.monotonic(), 0
         while not self.stop_event.is_set():
             t = time.monotonic()
@@ -184,9 +184,12 @@ class Viewer:
             online = self._alive and raw is not None
             if not online:
                 self.banner.content = "### Twin offline\nThe twin process is not running; this view reconnects by itself when it returns."
-            state = json.loads(raw) if raw is not None else None
-            if state is not None and self.scene is not None and state["seq"] != last_seq:
-                last_seq = state["seq"]
+            fresh = raw is not last_raw
+            if fresh:  # parse a message once, not once per frame
+                last_raw = raw
+                state = json.loads(raw) if raw is not None else None
+            if state is not None and self.scene is not None and (fresh or self.scene.posed is not state):
+                self.scene.posed = state
                 with self.server.atomic():
                     self.scene.update(state)
                     if self.follow.value:

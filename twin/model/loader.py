@@ -10,7 +10,6 @@ import math
 from pathlib import Path
 
 import mujoco
-import numpy as np
 
 MODEL_DIR = Path(__file__).resolve().parent
 SCENE_XML = MODEL_DIR / "scene.xml"
@@ -100,7 +99,3 @@ def load_model(
     """Compile the scene variant. See load_spec for the arguments."""
     return load_spec(rider=rider, rider_mass_kg=rider_mass_kg, terrain=terrain).compile()
 
-
-def keyframe_qpos(model: mujoco.MjModel, name: str) -> np.ndarray:
-    """qpos of a named keyframe (home, standing_minus, riding)."""
-    return model.keyframe(name).qpos.copy()
