@@ -154,6 +154,23 @@ class DriveConfig:
 
 
 @dataclasses.dataclass(frozen=True)
+class EnvelopeConfig:
+    """Envelope protection (ours, control/envelope.py): the roll budget and the front steer's rate."""
+
+    enabled: bool = True
+    # The governor keeps the predicted steady-state roll within this fraction of the
+    # outrigger angle (0.088 rad -> 0.060 rad): the rest is for transients and noise.
+    roll_budget_fraction: float = 0.68
+    delta_f_rate_max_rps: float = 0.6  # full grip steer (0.15 rad) in 0.25 s
+    # Time constant of the disturbance estimate the governor predicts with: 1/K_VEF,
+    # the rate at which the VEF itself follows the disturbance.
+    disturbance_filter_s: float = 1.0
+    # Feed delta_f into the observer's model (Eq. (V_by_DOB)), so the VEF does not
+    # amplify the rider's own steering (False: the paper's footnote read literally).
+    delta_f_feedforward: bool = True
+
+
+@dataclasses.dataclass(frozen=True)
 class ModeConfig:
     """The mode state machine (ours: the paper's Fig. 5 is missing)."""
 
@@ -180,6 +197,7 @@ class ControlConfig:
     balance: BalanceConfig = BalanceConfig()
     drive: DriveConfig = DriveConfig()
     mode: ModeConfig = ModeConfig()
+    envelope: EnvelopeConfig = EnvelopeConfig()
     vef_enabled: bool = True
     balance_rate_hz: float = 500.0  # the twin samples sensors and runs balance at this rate
 

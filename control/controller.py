@@ -13,6 +13,7 @@ import math
 import numpy as np
 
 from control import clearance, fore_aft, inputs, locomotion, neck, standstill
+from control.envelope import Envelope, delta_f_model_dot
 from control.config import FORELIMBS, LIMBS, ControlConfig, RobotGeometry, speed_limit_mps
 from control.cpg import Cpg
 from control.ik import LevenbergMarquardtIK
@@ -105,6 +106,14 @@ class Controller:
         self.k_xi = standstill.k_xi_for_dcm_pole(geometry.omega_rps, config.balance.standstill_dcm_pole)
         self.torque_per_accel = standstill.lateral_torque_per_accel(geometry.m_lateral_rear_kg, geometry.r_r_m, geometry.l_m, geometry.l_f_m)
         self.v_limit_mps = speed_limit_mps(geometry, config.balance)
+        e = config.envelope
+        self.envelope = Envelope(
+            geometry.omega_rps, geometry.l_m, geometry.l_f_m, geometry.l_eq_m, config.balance.lambda1, config.balance.lambda2,
+            roll_budget_rad=e.roll_budget_fraction * geometry.outrigger_rad,
+            front_steer_max_rad=config.drive.front_steer_max_rad,
+            delta_f_rate_max_rps=e.delta_f_rate_max_rps,
+            disturbance_filter_s=e.disturbance_filter_s,
+        )
         self.ik = {
             j: LevenbergMarquardtIK(geometry.forelimb if j in FORELIMBS else geometry.hindlimb, track_pitch=j in FORELIMBS)
             for j in LIMBS
@@ -117,6 +126,7 @@ class Controller:
         self.modes = ModeMachine(c.mode, standstill_sign)
         self.cpg = Cpg(c.gait)
         self.vef = VirtualExternalForce(c.balance.k_dob_per_s, c.balance.k_vef_per_s)
+        self.envelope.reset()
         self.rear_steer_target_rad = self.modes.standstill_sign * HALF_PI
         self.prev_wheel_rps: float | None = None
         self.wheel_accel_rps2 = 0.0
@@ -135,6 +145,7 @@ class Controller:
         self.neck_cmd = {"neck_yaw": 0.0, "neck_pitch": 0.0}
         self._update_joint_targets()
         self._t = None
+        self._p1yd_applied = 0.0
         self.tau_fore_aft_nm = 0.0
 
     @property
@@ -165,8 +176,7 @@ class Controller:
             steer_in = s.grip_steer
         else:
             tau_demand, wants_motion, steer_in = 0.0, False, 0.0
-        p1yd = inputs.desired_p1y(self.rider_present, use_remote, remote.p1yd_m, c.drive)
-        delta_f = inputs.front_steer_from_grip(steer_in, c.drive)
+        p1yd_request = inputs.desired_p1y(self.rider_present, use_remote, remote.p1yd_m, c.drive)
 
         prev_mode = self.mode
         mode = self.modes.update(wants_motion, v_ox, delta_r, support_requested, feet_down=self.support_blend > 0.02)
@@ -176,12 +186,24 @@ class Controller:
 
         u = 0.0
         v_byd = 0.0
+        env = self.envelope
         if mode == LOCOMOTION:
             v_ox_gain = min(max(v_ox, 0.0), self.v_limit_mps)
             gains = locomotion.running_gains(g.omega_rps, v_ox_gain, g.l_m, g.l_f_m, c.balance.lambda1, c.balance.lambda2)
+            v_byd_vef = None
             if c.vef_enabled:
-                model_dot = v_by_model_dot(g.omega_rps, p1y, p1yd, v_ox, g.l_m, v_ry)
-                v_byd = self.vef.step(v_by, model_dot, dt_s)
+                model_dot = v_by_model_dot(g.omega_rps, p1y, self._p1yd_applied, v_ox, g.l_m, v_ry)
+                if c.envelope.delta_f_feedforward:
+                    model_dot += delta_f_model_dot(v_ox, g.l_m, g.l_f_m, s.front_steer_rad, env.delta_f_rate_rps)
+                v_byd_vef = self.vef.step(v_by, model_dot, dt_s)
+            d_ext = -self.vef.v_by_dob_mps2 - g.omega_rps**2 * self._p1yd_applied if c.vef_enabled else 0.0
+            if c.envelope.enabled:
+                delta_f, p1yd, v_byd_vef = env.step(v_ox_gain, steer_in, p1yd_request, v_byd_vef, d_ext, dt_s,
+                                                    rider_lean_input=not use_remote)
+            else:  # the paper's inputs as they come (the ablation of our envelope)
+                delta_f, p1yd = inputs.front_steer_from_grip(steer_in, c.drive), p1yd_request
+            if v_byd_vef is not None:
+                self.vef.v_byd_mps = v_byd = v_byd_vef  # the VEF saturates (no wind-up)
             u = locomotion.running_input(gains, p1y, p1yd, v_by, v_byd, v_ry)
             rate = locomotion.steering_rate(
                 u, g.r_r_m, omega_r, self.wheel_accel_rps2, delta_r,
@@ -197,6 +219,10 @@ class Controller:
             tau = inputs.speed_limited(tau_demand + self.tau_fore_aft_nm, v_ox, self.v_limit_mps, c.drive)
         else:
             self.tau_fore_aft_nm = 0.0
+            if c.envelope.enabled:
+                delta_f, p1yd, _ = env.step(max(v_ox, 0.0), steer_in, p1yd_request, None, 0.0, dt_s)
+            else:
+                delta_f, p1yd = inputs.front_steer_from_grip(steer_in, c.drive), p1yd_request
             u = standstill.dcm_input(p1y, p1y_dot, p1yd, self.k_xi, g.omega_rps)
             if c.balance.p1yd_feedforward:
                 u += standstill.p1yd_feedforward(p1yd, g.omega_rps)
@@ -208,6 +234,7 @@ class Controller:
                 tau = standstill.standstill_drive_torque(u, delta_r, self.torque_per_accel)
             tau = max(-c.drive.tau_drive_max_nm, min(c.drive.tau_drive_max_nm, tau))
 
+        self._p1yd_applied = p1yd
         self._limbs(dt_s, v_ox, roll, yaw_rate, mode == SUPPORT)
 
         targets = self._joint_targets

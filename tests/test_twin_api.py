@@ -186,7 +186,8 @@ def test_steering_the_grip_bar_left_turns_left():
     t.step(3.0)
     t.set_rider(throttle=0.3, steer=0.6)
     s = t.step(2.0)
-    assert s["delta_f_rad"] > 0.05 and s["yaw_rate_rps"] > 0.2
+    # At ~1.75 m/s the envelope scales the grip to the roll budget (0.6 of full steer: ~0.05 rad).
+    assert s["delta_f_rad"] > 0.02 and s["yaw_rate_rps"] > 0.1
     assert s["outrigger_events"] == 0
 
 

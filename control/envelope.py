@@ -1,0 +1,216 @@
+"""Envelope protection: keep the closed loop's roll inside a budget for any rider input.
+
+Our addition to the paper (control/README.md, "Envelope protection").
+
+The analysis. The paper leaves delta_f out of Eq. (state_eq_run) (its
+footnote) and lets the disturbance observer of Eq. (V_by_DOB) absorb it.
+Kinematics of the two steered wheels put it back: the yaw rate is
+r = (V_ox delta_f - V_ry) / L, the support under the CoG moves at
+V_oy = (L_f/L) V_ry + (L_r/L) V_ox delta_f, and in the heading frame the
+pendulum sees the support's acceleration plus the centripetal V_ox r, so with
+W = P1y_dot + (L_f/L) V_ry (the paper's V_by as the controller computes it)
+
+    P1y_dot = W - (L_f/L) V_ry
+    W_dot   = omega^2 P1y + (V_ox/L) V_ry - (V_ox^2/L) delta_f - (L_r/L) V_ox delta_f_dot + d
+
+which is Eq. (state_eq_run) plus the delta_f terms and a disturbance d
+(rider lean: omega^2 times the lean's shift of the mass; slope; limbs).
+Closed with Eq. (u_run), the steady state is (det = -omega lambda1 lambda2,
+independent of V_ox; c = K_V L_f/L + K_ry):
+
+    P1y  = [(V_ox/L)(K_P P1yd + K_V V_byd) - c ((V_ox^2/L) delta_f - d)] / det
+    V_ry = [K_P ((V_ox^2/L) delta_f - d) - omega^2 (K_P P1yd + K_V V_byd)] / det
+
+With the VEF as the paper's footnote reads it, the observer takes
+-(V_ox^2/L) delta_f for a disturbance and the VEF turns it into
+V_byd = d_hat / K_VEF, which multiplies the front steer's effect ~3.5x at
+2 m/s (18 rad/s of yaw rate per rad of delta_f): the capsizes of issue 15.
+
+The design, from that analysis:
+1. delta_f is fed forward into the observer's model (both of its terms), so the
+   VEF adapts the desired state to the rider's weight shift and to real
+   disturbances, not to the rider's own steering. The steady state to
+   delta_f is then the base loop's, VEF on or off, and the transient peak
+   is within a few percent of it above 1 m/s (docs/envelope.md).
+2. A governor bounds the predicted steady-state roll:
+   |phi_ss| <= roll_budget = margin x outrigger angle. In order: the remote's
+   P1yd, then V_byd (the VEF saturates, and may counteract a lean whose own
+   effect exceeds the budget), then delta_f (the rider's steer is clipped to
+   what is left, never reversed). Full steer therefore turns exactly as
+   tightly as the budget allows at every speed, and weight shift keeps
+   priority: it is the main way to turn at speed, as in the paper.
+3. delta_f is rate limited, so the rate term above stays small.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import typing
+
+from control.locomotion import running_gains
+
+
+class SteadyState(typing.NamedTuple):
+    """Steady-state response of the locomotion loop (per unit of each input, or totals)."""
+
+    p1y_m: float
+    v_ry_mps: float
+    yaw_rate_rps: float
+
+
+def steady_state(
+    omega_rps: float, v_ox_mps: float, l_m: float, l_f_m: float, lambda1: float, lambda2: float,
+    delta_f_rad: float = 0.0, d_mps2: float = 0.0, v_byd_mps: float = 0.0, p1yd_m: float = 0.0,
+) -> SteadyState:
+    """The closed loop's steady state for constant inputs, Eqs. (state_eq_run), (u_run), (K_P) with delta_f.
+
+    Args:
+        delta_f_rad: front steer. d_mps2: disturbance acceleration on V_by (Eq. (V_by_DOB)'s d).
+        v_byd_mps: desired V_by from the VEF. p1yd_m: desired P1y.
+    """
+    k = running_gains(omega_rps, v_ox_mps, l_m, l_f_m, lambda1, lambda2)
+    c = k.k_v * l_f_m / l_m + k.k_ry
+    det = -omega_rps * lambda1 * lambda2
+    reg = k.k_p * p1yd_m + k.k_v * v_byd_mps  # what Eq. (u_run) is regulated to
+    drive = (v_ox_mps**2 / l_m) * delta_f_rad - d_mps2  # what the steer and d ask of the pendulum
+    p1y = ((v_ox_mps / l_m) * reg - c * drive) / det
+    v_ry = (k.k_p * drive - omega_rps**2 * reg) / det
+    return SteadyState(p1y, v_ry, (v_ox_mps * delta_f_rad - v_ry) / l_m)
+
+
+def delta_f_model_dot(v_ox_mps: float, l_m: float, l_f_m: float, delta_f_rad: float, delta_f_rate_rps: float) -> float:
+    """The front steer's part of V_by_dot, m/s^2: -(V_ox^2/L) delta_f - (L_r/L) V_ox delta_f_dot.
+
+    Added to Eq. (V_by_DOB)'s V_by_model_dot (our feedforward; see the module docstring).
+    """
+    return -(v_ox_mps**2 / l_m) * delta_f_rad - ((l_m - l_f_m) / l_m) * v_ox_mps * delta_f_rate_rps
+
+
+def interval_for(rest_m: float, gain_m_per_unit: float, limit_m: float) -> tuple[float, float]:
+    """Values x with |rest + gain x| <= limit, as (lo, hi); the whole line if gain is ~0."""
+    if abs(gain_m_per_unit) < 1e-12:
+        return -math.inf, math.inf
+    a, b = (-limit_m - rest_m) / gain_m_per_unit, (limit_m - rest_m) / gain_m_per_unit
+    return (a, b) if a <= b else (b, a)
+
+
+def clip(x: float, lo: float, hi: float) -> float:
+    return lo if x < lo else hi if x > hi else x
+
+
+@dataclasses.dataclass
+class EnvelopeStatus:
+    """What the envelope did this tick (published in the state as `envelope`)."""
+
+    roll_budget_rad: float = 0.0
+    steer_limit_rad: float = 0.0  # |delta_f| allowed now in the rider's direction (front wheel range when not limiting)
+    limiting: bool = False
+    limited: tuple = ()  # which inputs were limited: "steer", "lean", "p1yd"
+    predicted_roll_rad: float = 0.0
+    predicted_yaw_rate_rps: float = 0.0
+
+
+class Envelope:
+    """The governor of the module docstring. One per controller; call step() every balance tick."""
+
+    def __init__(self, omega_rps: float, l_m: float, l_f_m: float, l_eq_m: float, lambda1: float, lambda2: float,
+                 roll_budget_rad: float, front_steer_max_rad: float, delta_f_rate_max_rps: float,
+                 disturbance_filter_s: float) -> None:
+        self.omega, self.l, self.l_f, self.l_eq = omega_rps, l_m, l_f_m, l_eq_m
+        self.lambda1, self.lambda2 = lambda1, lambda2
+        self.roll_budget_rad = roll_budget_rad
+        self.p1y_limit_m = l_eq_m * math.sin(roll_budget_rad)  # P1y = -l_eq sin(phi_b)
+        self.front_steer_max_rad = front_steer_max_rad
+        self.delta_f_rate_max_rps = delta_f_rate_max_rps
+        self.disturbance_filter_s = disturbance_filter_s
+        self.reset()
+
+    def reset(self) -> None:
+        self.delta_f_rad = 0.0
+        self.delta_f_rate_rps = 0.0
+        self.d_slow_mps2 = 0.0
+        self.status = EnvelopeStatus(self.roll_budget_rad, self.front_steer_max_rad)
+
+    def limit_p1yd(self, p1yd_m: float) -> float:
+        """At standstill P1y settles at P1yd: |P1yd| within the budget (Eq. (u_DCM) with the feed-forward)."""
+        return clip(p1yd_m, -self.p1y_limit_m, self.p1y_limit_m)
+
+    def steer_allowance_rad(self, v_ox_mps: float) -> float:
+        """|delta_f| that alone brings the predicted roll to the budget at this speed (<= the wheel's range)."""
+        v = clip(v_ox_mps, 0.0, 0.9 * self.l_f * self.omega)
+        h_f = steady_state(self.omega, v, self.l, self.l_f, self.lambda1, self.lambda2, delta_f_rad=1.0).p1y_m
+        if abs(h_f) < 1e-12:
+            return self.front_steer_max_rad
+        return min(self.front_steer_max_rad, self.p1y_limit_m / abs(h_f))
+
+    def step(self, v_ox_mps: float, steer_norm: float, p1yd_m: float, v_byd_mps: float | None,
+             d_ext_mps2: float, dt_s: float, rider_lean_input: bool = True) -> tuple[float, float, float | None]:
+        """Return (delta_f, P1yd, V_byd) inside the envelope; V_byd None when the VEF is off.
+
+        Args:
+            v_ox_mps: the controller's V_ox (Eq. (V_ry) family, from the rear wheel).
+            steer_norm: the grip bar's (or the remote's) steer in [-1, 1]. Full steer asks for
+                the speed's allowance (steer_allowance_rad), so it turns as tightly as the budget allows.
+            d_ext_mps2: the observer's disturbance estimate less what P1yd accounts for
+                (Eq. (V_by_DOB) counts omega^2 P1yd as a disturbance).
+            rider_lean_input: name the VEF's limit "lean" (rider) or "p1yd" (remote).
+        """
+        limited = []
+        # Eq. (K_P) is singular at L_f omega; the locomotion law never runs that fast (speed limit).
+        v = clip(v_ox_mps, 0.0, 0.9 * self.l_f * self.omega)
+        lim = self.p1y_limit_m
+        p1yd = self.limit_p1yd(p1yd_m)
+        if p1yd != p1yd_m:
+            limited.append("p1yd")
+        gains = (self.omega, v, self.l, self.l_f, self.lambda1, self.lambda2)
+        # Unit responses of the steady-state P1y (linear in each input).
+        h_p = steady_state(*gains, p1yd_m=1.0).p1y_m
+        h_b = steady_state(*gains, v_byd_mps=1.0).p1y_m
+        h_f = steady_state(*gains, delta_f_rad=1.0).p1y_m
+        h_d = steady_state(*gains, d_mps2=1.0).p1y_m
+        # The governor predicts a steady state: it uses the disturbance's slow part. (The raw
+        # estimate moves with every transient, and a limit that follows it closes a fast loop
+        # through the steering that oscillated at ~2 Hz at 2 m/s in MuJoCo.)
+        self.d_slow_mps2 += (d_ext_mps2 - self.d_slow_mps2) * min(1.0, dt_s / self.disturbance_filter_s)
+        rest = h_d * self.d_slow_mps2
+        if p1yd != 0.0:  # the remote's lean request first (inside the budget on its own)
+            lo, hi = interval_for(rest, h_p, lim)
+            clipped = clip(p1yd, min(lo, 0.0), max(hi, 0.0))
+            if clipped != p1yd:
+                limited.append("p1yd")
+            p1yd = clipped
+        rest += h_p * p1yd
+        if v_byd_mps is not None:  # the VEF saturates; it may counteract an over-large disturbance
+            lo, hi = interval_for(rest, h_b, lim)
+            clipped = clip(v_byd_mps, lo, hi)
+            if clipped != v_byd_mps:
+                limited.append("lean" if rider_lean_input else "p1yd")
+            v_byd_mps = clipped
+            rest += h_b * v_byd_mps
+        # The front steer: full steer asks for what the budget leaves in its direction (at most the
+        # wheel's range), so it turns as tightly as the budget allows; never reversed; rate limited.
+        rng = self.front_steer_max_rad
+        lo, hi = interval_for(rest, h_f, lim)
+        lo, hi = min(lo, 0.0), max(hi, 0.0)
+        steer = clip(steer_norm, -1.0, 1.0)
+        allowance = min(rng, hi if steer >= 0 else -lo)
+        if allowance < rng - 1e-9 and abs(steer) > 1e-3:
+            limited.append("steer")  # less than the wheel's range is allowed this way at this speed
+        target = steer * allowance
+        step_max = self.delta_f_rate_max_rps * dt_s
+        new = self.delta_f_rad + clip(target - self.delta_f_rad, -step_max, step_max)
+        new = clip(new, lo, hi)  # the allowed range can shrink faster than the rate limit
+        self.delta_f_rate_rps = (new - self.delta_f_rad) / dt_s if dt_s > 0 else 0.0
+        self.delta_f_rad = new
+        total = rest + h_f * new
+        ss = steady_state(*gains, delta_f_rad=new, d_mps2=self.d_slow_mps2, v_byd_mps=v_byd_mps or 0.0, p1yd_m=p1yd)
+        self.status = EnvelopeStatus(
+            roll_budget_rad=self.roll_budget_rad,
+            steer_limit_rad=allowance,
+            limiting=bool(limited),
+            limited=tuple(dict.fromkeys(limited)),
+            predicted_roll_rad=-math.asin(clip(total / self.l_eq, -1.0, 1.0)),
+            predicted_yaw_rate_rps=ss.yaw_rate_rps,
+        )
+        return new, p1yd, v_byd_mps
