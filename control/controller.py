@@ -113,6 +113,7 @@ class Controller:
             front_steer_max_rad=config.drive.front_steer_max_rad,
             delta_f_rate_max_rps=e.delta_f_rate_max_rps,
             disturbance_filter_s=e.disturbance_filter_s,
+            min_speed_mps=config.mode.locomotion_on_speed_mps,
         )
         self.ik = {
             j: LevenbergMarquardtIK(geometry.forelimb if j in FORELIMBS else geometry.hindlimb, track_pitch=j in FORELIMBS)
@@ -252,7 +253,11 @@ class Controller:
         if self.modes.direction == "start":
             # Starting: drive (capped) or coast; a brake request while starting is not a start.
             cap = c.mode.transition_forward_torque_max_nm
-            a_x = max(0.0, min(cap, tau_demand)) / mx_r
+            tau_x = max(0.0, min(cap, tau_demand))
+            over = v_ox - c.mode.transition_speed_max_mps
+            if over > 0.0:  # no faster until the locomotion law has taken over
+                tau_x = min(tau_x, -c.mode.transition_speed_gain_nm_per_mps * over)
+            a_x = tau_x / mx_r
         else:
             a_x = -c.mode.stop_brake_gain_nm_per_mps * v_ox / mx_r
         goal = self.modes.standstill_goal(self.rear_steer_target_rad)
@@ -260,6 +265,7 @@ class Controller:
         v_w_dot, rate = vectoring(
             a_x, a_y, g.r_r_m * omega_r, delta_r, goal, c.mode.transition_goal_gain_per_s,
             c.balance.min_rolling_speed_mps, c.balance.steer_rate_max_rps,
+            c.mode.transition_lateral_fade_mps, c.mode.transition_still_goal_gain_per_s if self.modes.direction == "stop" else 0.0,
         )
         self.rear_steer_target_rad = max(-HALF_PI, min(HALF_PI, self.rear_steer_target_rad + rate * dt_s))
         # Torque along the heading: each wanted acceleration with its own effective mass.

@@ -116,7 +116,7 @@ class Envelope:
 
     def __init__(self, omega_rps: float, l_m: float, l_f_m: float, l_eq_m: float, lambda1: float, lambda2: float,
                  roll_budget_rad: float, front_steer_max_rad: float, delta_f_rate_max_rps: float,
-                 disturbance_filter_s: float) -> None:
+                 disturbance_filter_s: float, min_speed_mps: float) -> None:
         self.omega, self.l, self.l_f, self.l_eq = omega_rps, l_m, l_f_m, l_eq_m
         self.lambda1, self.lambda2 = lambda1, lambda2
         self.roll_budget_rad = roll_budget_rad
@@ -124,6 +124,9 @@ class Envelope:
         self.front_steer_max_rad = front_steer_max_rad
         self.delta_f_rate_max_rps = delta_f_rate_max_rps
         self.disturbance_filter_s = disturbance_filter_s
+        # The governor's gains are taken at no less than the locomotion law's lowest speed: the
+        # response to V_byd vanishes with V_ox, and an unbounded V_byd at a crawl blew up.
+        self.min_speed_mps = min_speed_mps
         self.reset()
 
     def reset(self) -> None:
@@ -158,7 +161,7 @@ class Envelope:
         """
         limited = []
         # Eq. (K_P) is singular at L_f omega; the locomotion law never runs that fast (speed limit).
-        v = clip(v_ox_mps, 0.0, 0.9 * self.l_f * self.omega)
+        v = clip(v_ox_mps, self.min_speed_mps, 0.9 * self.l_f * self.omega)
         lim = self.p1y_limit_m
         p1yd = self.limit_p1yd(p1yd_m)
         if p1yd != p1yd_m:

@@ -3,6 +3,7 @@
     standstill --(motion requested)--> transition(start) --(V_ox and |delta_r| in range)--> locomotion
     transition (either direction) --(V_ox >= 0.2 m/s, |delta_r| <= 0.6 rad)--> locomotion
     locomotion --(no drive, V_ox low)--> transition(stop) --(|delta_r| = pi/2)--> standstill
+    locomotion --(drive, but V_ox < 0.08 m/s: stalled)--> transition(start)
     standstill <--(support requested / released)--> support
 
 - standstill: delta_r = +-pi/2, the DCM law of Eq. (u_DCM) through the drive torque.
@@ -74,6 +75,10 @@ class ModeMachine:
         elif m == LOCOMOTION:
             if not wants_motion and v_ox_mps < c.locomotion_off_speed_mps:
                 m, self.direction = TRANSITION, "stop"
+            elif v_ox_mps < c.locomotion_stall_speed_mps:
+                # Stalled (or rolling backward) with the throttle on: the steering law has no
+                # authority; the transition's torque law takes over until the robot rolls again.
+                m, self.direction = TRANSITION, "start"
         self.mode = m
         return m
 

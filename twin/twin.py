@@ -15,6 +15,7 @@ The controller sees only `twin.sensors.SensorLayer` output.
 from __future__ import annotations
 
 import dataclasses
+import functools
 import math
 
 import mujoco
@@ -23,7 +24,7 @@ import numpy as np
 from control.config import ControlConfig
 from control.controller import Controller, RemoteCommand, roll_pitch_yaw
 from twin.geometry import robot_geometry
-from twin.model.loader import DEFAULT_RIDER_MASS_KG, load_model
+from twin.model.loader import DEFAULT_RIDER_MASS_KG, RIDER_MASS_RANGE_KG, load_model
 from twin.model.table1 import table1
 from twin.sensors import SensorConfig, SensorLayer
 from twin.state import STATE_SCHEMA_VERSION, build_state
@@ -50,6 +51,13 @@ def _check(name: str, value, lo: float, hi: float) -> float:
     return v
 
 
+@functools.lru_cache(maxsize=8)
+def nominal_geometry(rider: bool, rider_mass_kg: float):
+    """What the controller believes: the nominal robot (flat, design CoG) with the rider it was told of."""
+    model = load_model(rider=rider, rider_mass_kg=rider_mass_kg)
+    return robot_geometry(model, table1(model))
+
+
 @dataclasses.dataclass
 class RiderInput:
     lean_rad: float = 0.0
@@ -65,7 +73,10 @@ class Twin:
         vef: run the VEF loop (False: the ablation of the paper's Sec. IV-B.2).
         terrain: "flat" or "cable_ramp" (0.04 m x 0.3 m ramp 5 m ahead).
         seed: seeds sensor noise; same seed, same trajectory.
-        rider_mass_kg: the rider's mass.
+        rider_mass_kg: the rider's mass (the plant).
+        controller_rider_mass_kg: the rider mass the controller is told of (default: the nominal
+            70 kg, whatever the plant's). The controller's parameters come from the nominal model.
+        cog_height_offset_m: plant variation, the CoG moved up (+) or down; the controller is not told.
         sensors: noise / bias / latency of the sensor layer.
         control: controller configuration (its vef flag is overridden by `vef`).
     """
@@ -77,6 +88,8 @@ class Twin:
         terrain: str = "flat",
         seed: int = 0,
         rider_mass_kg: float = DEFAULT_RIDER_MASS_KG,
+        controller_rider_mass_kg: float = DEFAULT_RIDER_MASS_KG,
+        cog_height_offset_m: float = 0.0,
         sensors: SensorConfig | None = None,
         control: ControlConfig | None = None,
     ) -> None:
@@ -85,10 +98,14 @@ class Twin:
         self.rider_present = bool(rider)
         self.terrain = terrain
         self.seed = seed
-        self.model = load_model(rider=self.rider_present, rider_mass_kg=rider_mass_kg, terrain=terrain)
+        self.model = load_model(rider=self.rider_present, rider_mass_kg=rider_mass_kg, terrain=terrain,
+                                cog_height_offset_m=cog_height_offset_m)
         self.data = mujoco.MjData(self.model)
-        self.table1 = table1(self.model)
-        self.geometry = robot_geometry(self.model, self.table1)
+        self.table1 = table1(self.model)  # the plant's (published as its truth)
+        self.rider_mass_kg = float(rider_mass_kg)
+        self.cog_height_offset_m = float(cog_height_offset_m)
+        believed = _check("controller_rider_mass_kg", controller_rider_mass_kg, *RIDER_MASS_RANGE_KG)
+        self.geometry = nominal_geometry(self.rider_present, believed)
         self.control_config = (control or ControlConfig()).replace(vef_enabled=bool(vef))
         self.sensor_config = sensors or SensorConfig()
         # Balance control at balance_rate_hz (500 Hz default), physics at 1 kHz.

@@ -17,6 +17,8 @@ SCENE_XML = MODEL_DIR / "scene.xml"
 DEFAULT_RIDER_MASS_KG = 70.0
 RIDER_MASS_RANGE_KG = (30.0, 150.0)
 TERRAINS = ("flat", "cable_ramp")
+COG_OFFSET_RANGE_M = (-0.10, 0.10)  # plant variation: the robot's CoG moved up (+) or down
+BALLAST_KG = 40.0  # taken from the trunk and put above or below its centre to move the CoG
 
 # Cable ramp of the paper's step-over test: 0.04 m high, 0.3 m deep, its front
 # edge 5 m ahead of the start pose (the front wheel starts at x = 1.05 m).
@@ -45,8 +47,13 @@ def load_spec(
     rider: bool = True,
     rider_mass_kg: float = DEFAULT_RIDER_MASS_KG,
     terrain: str = "flat",
+    cog_height_offset_m: float = 0.0,
 ) -> mujoco.MjSpec:
     """Return an editable spec of the scene for the requested variant.
+
+    `cog_height_offset_m` is a plant variation for robustness campaigns: BALLAST_KG of the
+    trunk's mass moves to an invisible, non-colliding ballast placed so that the whole
+    robot's CoG (rider included) rises by that much; the total mass is unchanged.
 
     Raises:
         ValueError: on an unknown terrain or a rider mass outside RIDER_MASS_RANGE_KG.
@@ -55,6 +62,8 @@ def load_spec(
         raise ValueError(f"terrain must be one of {TERRAINS}, got {terrain!r}")
     if not (math.isfinite(rider_mass_kg) and RIDER_MASS_RANGE_KG[0] <= rider_mass_kg <= RIDER_MASS_RANGE_KG[1]):
         raise ValueError(f"rider_mass_kg must be in {RIDER_MASS_RANGE_KG} kg, got {rider_mass_kg!r}")
+    if not (math.isfinite(cog_height_offset_m) and COG_OFFSET_RANGE_M[0] <= cog_height_offset_m <= COG_OFFSET_RANGE_M[1]):
+        raise ValueError(f"cog_height_offset_m must be in {COG_OFFSET_RANGE_M} m, got {cog_height_offset_m!r}")
     spec = mujoco.MjSpec.from_file(str(SCENE_XML))
     if rider:
         geoms = _rider_geoms(spec)
@@ -71,6 +80,15 @@ def load_spec(
             ctrl = list(key.ctrl)
             key.qpos = qpos[:lean_qadr] + qpos[lean_qadr + 1:]
             key.ctrl = ctrl[:-1]  # rider_lean is the last actuator
+    if cog_height_offset_m:
+        total = float(sum(spec.compile().body_mass))
+        trunk = spec.geom("torso")
+        trunk.mass = trunk.mass - BALLAST_KG
+        spec.body("torso").add_geom(
+            name="cog_ballast", type=mujoco.mjtGeom.mjGEOM_SPHERE, size=[0.05, 0, 0], mass=BALLAST_KG,
+            pos=[float(trunk.pos[0]), float(trunk.pos[1]), float(trunk.pos[2]) + cog_height_offset_m * total / BALLAST_KG],
+            contype=0, conaffinity=0, group=5,
+        )
     if terrain == "cable_ramp":
         spec.add_mesh(name="cable_ramp", uservert=_cable_ramp_vertices())
         spec.worldbody.add_geom(
@@ -95,7 +113,8 @@ def load_model(
     rider: bool = True,
     rider_mass_kg: float = DEFAULT_RIDER_MASS_KG,
     terrain: str = "flat",
+    cog_height_offset_m: float = 0.0,
 ) -> mujoco.MjModel:
     """Compile the scene variant. See load_spec for the arguments."""
-    return load_spec(rider=rider, rider_mass_kg=rider_mass_kg, terrain=terrain).compile()
+    return load_spec(rider=rider, rider_mass_kg=rider_mass_kg, terrain=terrain, cog_height_offset_m=cog_height_offset_m).compile()
 

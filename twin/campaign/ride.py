@@ -1,0 +1,97 @@
+"""One ride of a campaign: a seeded rider profile on a plant with seeded variations."""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+
+from twin.campaign.profiles import make_profile
+from twin.campaign.trace import TICK_S, InputTrace, Plant, apply
+from twin.sensors import SensorConfig
+
+FALL_ROLL_RAD = 0.25  # the controller's fallen threshold (control.config.ModeConfig.fallen_roll_rad)
+
+
+def vary_plant(profile_name: str, rider: bool, seed: int) -> Plant:
+    """The plant variations the controller is not told about (issue 15): rider mass 45-110 kg,
+    CoG height +-5 cm, IMU bias, sensor noise x1 to x2."""
+    r = np.random.default_rng([seed, 7])
+    base = SensorConfig()
+    noise = float(r.uniform(1.0, 2.0))
+    sensors = dataclasses.replace(
+        base,
+        imu_roll_noise_rad=base.imu_roll_noise_rad * noise,
+        gyro_noise_rps=base.gyro_noise_rps * noise,
+        encoder_noise_rad=base.encoder_noise_rad * noise,
+        wheel_speed_noise_rps=base.wheel_speed_noise_rps * noise,
+        grip_noise=base.grip_noise * noise,
+        imu_roll_bias_rad=float(r.uniform(-0.003, 0.003)),
+        gyro_bias_rps=float(r.uniform(-0.003, 0.003)),
+    )
+    return Plant(
+        rider=rider, seed=int(seed), terrain="flat",
+        rider_mass_kg=round(float(r.uniform(45.0, 110.0)), 3) if rider else 70.0,
+        cog_height_offset_m=round(float(r.uniform(-0.05, 0.05)), 4),
+        sensors=dataclasses.asdict(sensors),
+    )
+
+
+def ride_seed(profile_name: str, index: int, base_seed: int = 0) -> int:
+    """A stable per-ride seed (profile, index, campaign seed) -> int."""
+    return int(np.random.default_rng([base_seed, index, sum(map(ord, profile_name))]).integers(0, 2**31 - 1))
+
+
+def run_ride(profile_name: str, seed: int, seconds: float, vary: bool = True, keep_trace: str = "fail") -> dict:
+    """Ride for `seconds` (or until the robot falls). Returns the ride's record (JSON types).
+
+    keep_trace: "fail" (only a failing ride carries its trace), "always" or "never".
+    """
+    profile = make_profile(profile_name, seed)
+    plant = vary_plant(profile_name, profile.rider, seed) if vary else Plant(rider=profile.rider, seed=int(seed))
+    tw = plant.build()
+    state = tw.reset()
+    trace = InputTrace(plant, seconds, meta={"profile": profile_name})
+    last = None
+    peak_roll = 0.0
+    roll_trace = []  # |phi_b| at 10 Hz for the report
+    fallen_t = None
+    first_contact_t = None
+    n = int(round(seconds / TICK_S))
+    modes = set()
+    for tick in range(n):
+        channel, payload = profile(state)
+        if (channel, payload) != last:
+            apply(tw, channel, payload)
+            trace.record(tick, channel, payload)
+            last = (channel, payload)
+        state = tw.step(TICK_S)
+        roll = abs(state["roll_rad"])
+        peak_roll = max(peak_roll, roll)
+        modes.add(state["mode"])
+        if first_contact_t is None and state["outrigger_events"] > 0:
+            first_contact_t = state["t"]
+        if tick % 10 == 9:
+            roll_trace.append(round(state["roll_rad"], 5))
+        if state["mode"] == "fallen" or roll >= FALL_ROLL_RAD:
+            fallen_t = state["t"]
+            trace.duration_s = (tick + 1) * TICK_S
+            break
+    capsized = fallen_t is not None
+    contacts = int(state["outrigger_events"])
+    record = {
+        "profile": profile_name, "seed": int(seed), "seconds": trace.duration_s,
+        "capsized": capsized, "fallen_t": fallen_t, "outrigger_events": contacts,
+        "contact_free": contacts == 0, "first_contact_t": first_contact_t,
+        "peak_roll_rad": round(peak_roll, 6), "modes": sorted(modes),
+        "plant": {"rider": plant.rider, "rider_mass_kg": plant.rider_mass_kg,
+                  "cog_height_offset_m": plant.cog_height_offset_m,
+                  "imu_roll_bias_rad": plant.sensors["imu_roll_bias_rad"],
+                  "gyro_bias_rps": plant.sensors["gyro_bias_rps"],
+                  "noise_scale": round(plant.sensors["gyro_noise_rps"] / SensorConfig().gyro_noise_rps, 4)},
+        "roll_10hz_rad": roll_trace,
+    }
+    failed = capsized or contacts > 0
+    if keep_trace == "always" or (keep_trace == "fail" and failed):
+        record["trace"] = trace.to_json()
+    return record
