@@ -17,7 +17,7 @@ from control.envelope import Envelope, delta_f_model_dot
 from control.config import FORELIMBS, LIMBS, ControlConfig, RobotGeometry, speed_limit_mps
 from control.cpg import Cpg
 from control.ik import LevenbergMarquardtIK
-from control.mode import HALF_PI, LOCOMOTION, SUPPORT, TRANSITION, ModeMachine
+from control.mode import FALLEN, HALF_PI, LOCOMOTION, SUPPORT, TRANSITION, ModeMachine
 from control.trajectory import in_stance, toe_target
 from control.transition import vectoring
 from control.vef import VirtualExternalForce, v_by_model_dot
@@ -145,6 +145,9 @@ class Controller:
             self.q_limb[j] = np.clip(q, lower, upper).tolist()
         self.neck_cmd = {"neck_yaw": 0.0, "neck_pitch": 0.0}
         self._update_joint_targets()
+        # The rest pose of the fallen mode: the pose the robot was reset in.
+        self._rest_q_limb = {j: list(q) for j, q in self.q_limb.items()}
+        self._rest_targets = self._joint_targets
         self._t = None
         self._p1yd_applied = 0.0
         self.tau_fore_aft_nm = 0.0
@@ -180,7 +183,10 @@ class Controller:
         p1yd_request = inputs.desired_p1y(self.rider_present, use_remote, remote.p1yd_m, c.drive)
 
         prev_mode = self.mode
-        mode = self.modes.update(wants_motion, v_ox, delta_r, support_requested, feet_down=self.support_blend > 0.02)
+        fallen = self.modes.has_fallen(roll, roll_rate, g.omega_rps)
+        mode = self.modes.update(wants_motion, v_ox, delta_r, support_requested, feet_down=self.support_blend > 0.02, fallen=fallen)
+        if mode == FALLEN:
+            return self._fallen_step(roll, roll_rate, yaw_rate, p1y, p1y_dot, v_ox, v_ry, v_by)
         if mode == LOCOMOTION and prev_mode != LOCOMOTION:
             self.vef.reset(v_by)
             self.rear_steer_target_rad = delta_r
@@ -228,7 +234,7 @@ class Controller:
             if c.balance.p1yd_feedforward:
                 u += standstill.p1yd_feedforward(p1yd, g.omega_rps)
             if mode == TRANSITION:
-                tau = self._transition(u, tau_demand, v_ox, omega_r, delta_r, dt_s)
+                tau = self._transition(u, tau_demand, v_ox, omega_r, delta_r, yaw_rate, dt_s)
             else:
                 # Standstill and support: Eq. (tau_drive), rear wheel held at +-pi/2.
                 self.rear_steer_target_rad = self.modes.standstill_goal(delta_r)
@@ -245,7 +251,19 @@ class Controller:
         return Commands(delta_f, self.rear_steer_target_rad, tau, targets)
 
     # -- parts ----------------------------------------------------------------------------
-    def _transition(self, u: float, tau_demand: float, v_ox: float, omega_r: float, delta_r: float, dt_s: float) -> float:
+    def _fallen_step(self, roll, roll_rate, yaw_rate, p1y, p1y_dot, v_ox, v_ry, v_by) -> Commands:
+        """Fallen (ours, control/mode.py): drive torque 0, both wheels straight, limbs and neck at rest."""
+        self.tau_fore_aft_nm = 0.0
+        self.rear_steer_target_rad = 0.0
+        self.envelope.reset()
+        if self._joint_targets is not self._rest_targets:
+            self.q_limb = {j: list(q) for j, q in self._rest_q_limb.items()}
+            self.neck_cmd = {"neck_yaw": 0.0, "neck_pitch": 0.0}
+            self._joint_targets = self._rest_targets
+        self._t = (roll, roll_rate, yaw_rate, p1y, p1y_dot, self._p1yd_applied, v_ox, v_ry, v_by, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
+        return Commands(0.0, 0.0, 0.0, self._joint_targets)
+
+    def _transition(self, u: float, tau_demand: float, v_ox: float, omega_r: float, delta_r: float, yaw_rate: float, dt_s: float) -> float:
         """delta_r travels by contact-acceleration vectoring (control/transition.py)."""
         g, c = self.geometry, self.config
         # N m of wheel torque per m/s^2 of rear-contact acceleration, along x and along y.
@@ -261,7 +279,10 @@ class Controller:
         else:
             a_x = -c.mode.stop_brake_gain_nm_per_mps * v_ox / mx_r
         goal = self.modes.standstill_goal(self.rear_steer_target_rad)
-        a_y = u * g.l_m / g.l_f_m  # support acceleration -> rear contact acceleration
+        # The DCM law's u is the support's inertial lateral acceleration; in the heading frame the
+        # turning robot already supplies V_ox r of it (the (V_ox/L) V_ry term of Eq. (state_eq_run)),
+        # which, left out, fed back on itself when a start rolled at speed with delta_r far from 0.
+        a_y = (u - v_ox * yaw_rate) * g.l_m / g.l_f_m  # support acceleration -> rear contact acceleration
         v_w_dot, rate = vectoring(
             a_x, a_y, g.r_r_m * omega_r, delta_r, goal, c.mode.transition_goal_gain_per_s,
             c.balance.min_rolling_speed_mps, c.balance.steer_rate_max_rps,

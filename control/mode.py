@@ -5,6 +5,7 @@
     locomotion --(no drive, V_ox low)--> transition(stop) --(|delta_r| = pi/2)--> standstill
     locomotion --(drive, but V_ox < 0.08 m/s: stalled)--> transition(start)
     standstill <--(support requested / released)--> support
+    any --(|phi_b| >= 0.25 rad, or past the outriggers and still rolling over)--> fallen (until reset)
 
 - standstill: delta_r = +-pi/2, the DCM law of Eq. (u_DCM) through the drive torque.
 - transition: delta_r travels between +-pi/2 and the running range by
@@ -15,6 +16,10 @@
   torque is the rider's plus the fore-aft perturbation.
 - support: standstill balance with the limbs reaching the ground to help
   mounting and dismounting; motion requests are ignored.
+- fallen (ours, issue 15): the robot is beyond the outriggers and no law of the
+  paper can bring it back; drive off, steering neutral, limbs at rest. Only a
+  reset leaves it. Resting on an outrigger (0.088 rad) is not a fall: there the
+  balance laws keep working and bring the robot back upright where they can.
 
 The locomotion law is never active below `locomotion_on_speed_mps` or with
 the rear wheel far from straight: its steering-rate command divides by
@@ -27,8 +32,8 @@ import math
 
 from control.config import ModeConfig
 
-STANDSTILL, TRANSITION, LOCOMOTION, SUPPORT = "standstill", "transition", "locomotion", "support"
-MODES = (STANDSTILL, TRANSITION, LOCOMOTION, SUPPORT)
+STANDSTILL, TRANSITION, LOCOMOTION, SUPPORT, FALLEN = "standstill", "transition", "locomotion", "support", "fallen"
+MODES = (STANDSTILL, TRANSITION, LOCOMOTION, SUPPORT, FALLEN)
 HALF_PI = 0.5 * math.pi
 
 
@@ -44,14 +49,27 @@ class ModeMachine:
         c = self.config
         return v_ox_mps >= c.locomotion_on_speed_mps and abs(delta_r_rad) <= c.locomotion_on_steer_rad
 
+    def has_fallen(self, roll_rad: float, roll_rate_rps: float, omega_rps: float) -> bool:
+        """Fallen: |phi_b| past fallen_roll_rad, or past the outriggers with a roll 'capture point'
+        phi_b + phi_b_dot/omega (the E2PMD-LIP's DCM in roll) beyond fallen_capture_roll_rad."""
+        c = self.config
+        if abs(roll_rad) >= c.fallen_roll_rad:
+            return True
+        capture = roll_rad + roll_rate_rps / omega_rps
+        return abs(roll_rad) >= c.fallen_outrigger_rad and abs(capture) >= c.fallen_capture_roll_rad and capture * roll_rad > 0
+
     def update(
-        self, wants_motion: bool, v_ox_mps: float, delta_r_rad: float, support_requested: bool = False, feet_down: bool = False
+        self, wants_motion: bool, v_ox_mps: float, delta_r_rad: float, support_requested: bool = False, feet_down: bool = False,
+        fallen: bool = False,
     ) -> str:
         """Advance the machine. `feet_down`: the limbs are still (partly) on the ground after the
-        support posture; no start until they are up, or the wheel would drive against their grip."""
+        support posture; no start until they are up, or the wheel would drive against their grip.
+        `fallen`: has_fallen() of this tick; the fallen mode is left only by a reset."""
         c = self.config
         m = self.mode
-        if m == STANDSTILL:
+        if m == FALLEN or fallen:
+            m, self.direction = FALLEN, "none"
+        elif m == STANDSTILL:
             if support_requested:
                 m = SUPPORT
             elif wants_motion and not feet_down:

@@ -16,6 +16,7 @@ import zenoh
 
 from server.testing import REPO, Service, events_since, free_port, last_event_seq
 from twin.bus import Topics, zenoh_config
+from twin.state import STATE_SCHEMA_VERSION
 
 
 @pytest.fixture(scope="module")
@@ -43,7 +44,7 @@ def test_health_reports_online_with_a_fresh_state(service):
     h = service.client.get("/api/health").json()
     assert h["twin"] == "online" and 0 <= h["state_age_s"] < 1.0
     s = service.state()
-    assert s["schema"] == 1 and s["mode"] == "standstill"
+    assert s["schema"] == STATE_SCHEMA_VERSION and s["mode"] == "standstill"
     assert service.client.get("/docs").status_code == 200
     assert "/api/rider" in service.client.get("/openapi.json").json()["paths"]
 
@@ -269,6 +270,6 @@ def test_with_a_token_every_command_endpoint_and_the_websocket_check_it():
 
         with pytest.raises(websockets.exceptions.ConnectionClosed):
             asyncio.run(ws(f"ws://127.0.0.1:{s.port}/ws/state"))
-        assert asyncio.run(ws(f"ws://127.0.0.1:{s.port}/ws/state?token=s3cret"))["schema"] == 1
+        assert asyncio.run(ws(f"ws://127.0.0.1:{s.port}/ws/state?token=s3cret"))["schema"] == STATE_SCHEMA_VERSION
     finally:
         assert s.stop() < 5.0

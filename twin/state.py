@@ -11,7 +11,7 @@ theta_cpg_rad, limb phases) are what the controller computed from its sensors.
 
 from __future__ import annotations
 
-STATE_SCHEMA_VERSION = 1
+STATE_SCHEMA_VERSION = 2  # 2: envelope, fallen, mode 'fallen'
 LIMB_KEYS = ("LF", "RF", "LH", "RH")
 
 
@@ -21,6 +21,7 @@ def build_state(tw) -> dict:
     truth = tw.truth()
     joints = {n: float(d.qpos[a]) for n, a in tw._joint_qadr.items()}
     omega_r = float(d.qvel[tw.rear_wheel_dof])
+    env = tw.controller.envelope.status
     return {
         "schema": STATE_SCHEMA_VERSION,
         "t": float(d.time),
@@ -47,6 +48,15 @@ def build_state(tw) -> dict:
         "limbs": t["limbs"],
         "neck": {"yaw_rad": joints["neck_yaw"], "pitch_rad": joints["neck_pitch"],
                  "yaw_cmd_rad": t["neck"]["yaw_rad"], "pitch_cmd_rad": t["neck"]["pitch_rad"]},
+        "envelope": {
+            "roll_budget_rad": env.roll_budget_rad,
+            "steer_limit_rad": env.steer_limit_rad,
+            "limiting": env.limiting,
+            "limited": list(env.limited),
+            "predicted_roll_rad": env.predicted_roll_rad,
+            "predicted_yaw_rate_rps": env.predicted_yaw_rate_rps,
+        },
+        "fallen": t["mode"] == "fallen",
         "outrigger_contact": bool(tw._outrigger_contact),
         "outrigger_events": int(tw.outrigger_events),
         "outrigger_limit_rad": float(tw.table1.outrigger_angle_rad),

@@ -254,6 +254,10 @@ class Twin:
         mode, gait = self.controller.mode, self.controller.cpg.gait
         if mode != self._last_mode:
             self.events.append({"type": "mode", "from": self._last_mode, "to": mode, "t": self.data.time})
+            if mode == "fallen":
+                roll = self.controller.t.get("roll_rad", 0.0)
+                self.events.append({"type": "fallen", "t": self.data.time, "roll_rad": roll,
+                                    "message": f"the robot has fallen (roll {roll:+.2f} rad); drive off - reset to stand it up"})
             self._last_mode = mode
         if gait != self._last_gait:
             self.events.append({"type": "gait", "from": self._last_gait, "to": gait, "t": self.data.time})

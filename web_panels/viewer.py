@@ -213,7 +213,13 @@ class Viewer:
         contact = s["outrigger_contact"]
         if online:
             paused = "  **(paused)**" if self._paused else ""
-            self.banner.content = f"### {s['mode']} · {s['gait']}{paused}"
+            if s["mode"] == "fallen":
+                self.banner.content = (f"### FALLEN (φ_b {roll:+.2f} rad)\nThe robot rolled past its outriggers; "
+                                       "drive is off. Reset it from the dashboard.")
+            else:
+                env = s.get("envelope") or {}
+                note = f"  \n*{' and '.join(env.get('limited', ()))} limited at this speed*" if env.get("limiting") else ""
+                self.banner.content = f"### {s['mode']} · {s['gait']}{paused}{note}"
         self.status.content = (
             f"V_ox **{s['v_ox_mps']:.2f} m/s** · δr **{s['delta_r_rad']:+.2f} rad**  \n"
             f"φ_b **{roll:+.3f} rad** of ±{OUTRIGGER_RAD} (outrigger){' **CONTACT**' if contact else ''}  \n"

@@ -185,6 +185,7 @@ setInterval(() => {
 
 // ---- sim controls --------------------------------------------------------------------------
 $("reset").onclick = () => post("/api/sim/reset", {});
+$("fallen-reset").onclick = () => post("/api/sim/reset", {});
 $("pause").onclick = () => post(ui.paused ? "/api/sim/resume" : "/api/sim/pause", {});
 const pushForce = () => parseFloat($("push-force").value);
 $("push-left").onclick = () => post("/api/sim/push", { force_n: [0, pushForce(), 0], duration_s: 0.1 });
@@ -260,6 +261,16 @@ function showState(s) {
   ui.paused = !!s.paused; ui.support = !!s.support;
   ui.riderPresent = s.rider.present;
   $("mode").textContent = s.mode; $("gait").textContent = s.gait;
+  $("mode").classList.toggle("alarm", s.mode === "fallen");
+  $("fallen-banner").hidden = s.mode !== "fallen";
+  if (s.mode === "fallen") $("fallen-why").textContent = `It rolled past its outriggers (φb ${fmt(s.roll_rad, 2, "rad")}).`;
+  const env = s.envelope;
+  const limiting = !!(env && env.limiting && s.mode !== "fallen");
+  $("envelope-note").hidden = !limiting;
+  if (limiting) {
+    const what = env.limited.map((k) => k === "steer" ? "steering" : k === "lean" ? "lean response" : "P1yd").join(" and ");
+    $("envelope-text").textContent = `${what} limited at this speed (roll budget ±${env.roll_budget_rad.toFixed(3)} rad, steer ≤ ${env.steer_limit_rad.toFixed(3)} rad)`;
+  }
   $("s-vox").textContent = fmt(s.v_ox_mps, 2, "m/s");
   $("s-dr").textContent = fmt(s.delta_r_rad, 2, "rad");
   $("s-roll").textContent = fmt(s.roll_rad, 4, "rad");
