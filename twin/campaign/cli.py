@@ -1,0 +1,74 @@
+"""twin-campaign: robustness campaigns and exact re-simulation of their failing rides.
+
+    twin-campaign run --profiles cautious,newcomer --rides 200 --seconds 60 --workers 2 --out DIR [--ray auto]
+    twin-campaign replay DIR/failing/<ride>.json [--at T]
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+
+from twin.campaign.profiles import PROFILES
+
+
+def _profiles(text: str) -> list:
+    names = [p.strip() for p in text.split(",") if p.strip()]
+    bad = [p for p in names if p not in PROFILES]
+    if bad or not names:
+        raise argparse.ArgumentTypeError(f"unknown profile(s) {bad}; choose from {','.join(PROFILES)}")
+    return names
+
+
+def _positive_int(text: str) -> int:
+    v = int(text)
+    if v < 1:
+        raise argparse.ArgumentTypeError("must be >= 1")
+    return v
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(prog="twin-campaign", description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    sub = ap.add_subparsers(dest="cmd", required=True)
+    run = sub.add_parser("run", help="run a campaign")
+    run.add_argument("--profiles", type=_profiles, default=list(PROFILES), help=f"comma-separated, of {','.join(PROFILES)}")
+    run.add_argument("--rides", type=_positive_int, default=200, help="rides per profile")
+    run.add_argument("--seconds", type=float, default=60.0, help="simulated seconds per ride")
+    run.add_argument("--workers", type=_positive_int, default=None, help="worker processes (default: all cores)")
+    run.add_argument("--out", default="campaign", help="output directory")
+    run.add_argument("--seed", type=int, default=0, help="campaign seed (each ride's seed derives from it)")
+    run.add_argument("--no-vary", action="store_true", help="nominal plant (no rider-mass, CoG, bias, noise variations)")
+    run.add_argument("--ray", default=None, metavar="auto|ADDRESS|local", help="run the rides on a Ray cluster")
+    run.add_argument("--quiet", action="store_true", help="no progress bar")
+    rep = sub.add_parser("replay", help="re-simulate an input trace exactly and print its final state")
+    rep.add_argument("trace")
+    rep.add_argument("--fields", default="t,mode,roll_rad,v_ox_mps,delta_r_rad,outrigger_events",
+                     help="comma-separated state fields to print (or 'all')")
+    args = ap.parse_args(argv)
+    if args.cmd == "run":
+        from twin.campaign.runner import run_campaign
+        try:
+            summary = run_campaign(args.profiles, rides=args.rides, seconds=args.seconds, workers=args.workers,
+                                   out=args.out, seed=args.seed, vary=not args.no_vary, ray_address=args.ray,
+                                   progress=not args.quiet)
+        except (ValueError, RuntimeError) as e:
+            print(f"twin-campaign: {e}", file=sys.stderr)
+            return 2
+        print(json.dumps(summary["profiles"], indent=2))
+        print(f"wrote {args.out}/summary.json, rides.jsonl, report.png, failing/")
+        return 0
+    from twin.campaign.trace import InputTrace, replay
+    try:
+        trace = InputTrace.load(args.trace)
+    except (OSError, ValueError) as e:
+        print(f"twin-campaign: {e}", file=sys.stderr)
+        return 2
+    state = replay(trace)
+    fields = list(state) if args.fields == "all" else args.fields.split(",")
+    print(json.dumps({k: state.get(k) for k in fields}, indent=2))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

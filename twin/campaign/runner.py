@@ -1,0 +1,152 @@
+"""A robustness campaign: many seeded rides in parallel, a summary, a report, replayable failures.
+
+    from twin.campaign import run_campaign
+    summary = run_campaign(["cautious", "newcomer"], rides=200, seconds=60, workers=None, out="campaign")
+
+Rides run in worker processes (all cores by default; multiprocessing) or on a
+Ray cluster (`ray_address="auto"` or an address; the optional `cluster` extra).
+"""
+
+from __future__ import annotations
+
+import json
+import multiprocessing
+import os
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+from twin.campaign.profiles import PROFILES
+from twin.campaign.ride import ride_seed, run_ride
+
+FAILING_DIR = "failing"
+
+
+def _ride_job(job: tuple) -> dict:
+    profile, index, seed, seconds, vary = job
+    rec = run_ride(profile, seed, seconds, vary=vary)
+    rec["index"] = index
+    return rec
+
+
+def _progress(done: int, total: int, t0: float, stream=sys.stderr) -> None:
+    width = 30
+    frac = done / total if total else 1.0
+    bar = "#" * int(width * frac) + "-" * (width - int(width * frac))
+    rate = done / max(1e-9, time.monotonic() - t0)
+    eta = (total - done) / rate if rate > 0 else float("inf")
+    stream.write(f"\rcampaign [{bar}] {done}/{total} rides  {rate:.2f} rides/s  eta {eta:5.0f} s")
+    if done == total:
+        stream.write("\n")
+    stream.flush()
+
+
+def _run_local(jobs: list, workers: int, progress: bool):
+    t0 = time.monotonic()
+    if workers == 1:
+        for i, job in enumerate(jobs):
+            yield _ride_job(job)
+            if progress:
+                _progress(i + 1, len(jobs), t0)
+        return
+    # "spawn": a clean interpreter per worker (no forked MuJoCo or Zenoh state).
+    with multiprocessing.get_context("spawn").Pool(workers) as pool:
+        for i, rec in enumerate(pool.imap_unordered(_ride_job, jobs)):
+            yield rec
+            if progress:
+                _progress(i + 1, len(jobs), t0)
+
+
+def _run_ray(jobs: list, address: str, progress: bool):
+    try:
+        import ray
+    except ImportError:
+        raise RuntimeError("Ray is not installed: pip install -e '.[cluster]'") from None
+    started_here = not ray.is_initialized()
+    if started_here:
+        ray.init(address=None if address == "local" else address, include_dashboard=False,
+                 log_to_driver=False, configure_logging=False)
+    try:
+        remote = ray.remote(_ride_job)
+        pending = [remote.remote(job) for job in jobs]
+        t0, done = time.monotonic(), 0
+        while pending:
+            ready, pending = ray.wait(pending, num_returns=1)
+            for ref in ready:
+                done += 1
+                yield ray.get(ref)
+                if progress:
+                    _progress(done, len(jobs), t0)
+    finally:
+        if started_here:
+            ray.shutdown()
+
+
+def summarize(records: list, profiles: list) -> dict:
+    out = {"profiles": {}}
+    for name in profiles:
+        rs = [r for r in records if r["profile"] == name]
+        peaks = np.array([r["peak_roll_rad"] for r in rs]) if rs else np.zeros(1)
+        out["profiles"][name] = {
+            "rides": len(rs),
+            "capsized": int(sum(r["capsized"] for r in rs)),
+            "contact_free": int(sum(r["contact_free"] for r in rs)),
+            "contact_free_fraction": (sum(r["contact_free"] for r in rs) / len(rs)) if rs else 0.0,
+            "peak_roll_p50_rad": float(np.median(peaks)),
+            "peak_roll_max_rad": float(peaks.max()),
+        }
+    return out
+
+
+def run_campaign(profiles, rides: int = 200, seconds: float = 60.0, workers: int | None = None,
+                 out: str | os.PathLike = "campaign", seed: int = 0, vary: bool = True,
+                 ray_address: str | None = None, progress: bool = True, report: bool = True) -> dict:
+    """Run `rides` rides of `seconds` per profile; write summary.json, rides.jsonl, report.png, failing/.
+
+    Returns the summary (the contents of summary.json).
+    Raises:
+        ValueError: on an unknown profile or a non-positive count or duration.
+    """
+    profiles = list(profiles)
+    for p in profiles:
+        if p not in PROFILES:
+            raise ValueError(f"unknown profile {p!r}; one of {sorted(PROFILES)}")
+    if not profiles:
+        raise ValueError("no profiles given")
+    if not (isinstance(rides, int) and rides > 0):
+        raise ValueError(f"rides must be a positive integer, got {rides!r}")
+    if not (seconds > 0 and seconds <= 3600):
+        raise ValueError(f"seconds must be in (0, 3600], got {seconds!r}")
+    workers = workers or os.cpu_count() or 1
+    if workers < 1:
+        raise ValueError(f"workers must be >= 1, got {workers}")
+    out = Path(out)
+    (out / FAILING_DIR).mkdir(parents=True, exist_ok=True)
+    jobs = [(p, i, ride_seed(p, i, seed), float(seconds), vary) for p in profiles for i in range(rides)]
+    t0 = time.monotonic()
+    gen = _run_ray(jobs, ray_address, progress) if ray_address else _run_local(jobs, workers, progress)
+    records = []
+    with open(out / "rides.jsonl", "w") as f:
+        for rec in gen:
+            trace = rec.pop("trace", None)
+            if trace is not None:
+                name = f"{rec['profile']}-{rec['index']:04d}-seed{rec['seed']}.json"
+                (out / FAILING_DIR / name).write_text(json.dumps(trace, allow_nan=False))
+                rec["trace_file"] = f"{FAILING_DIR}/{name}"
+            records.append(rec)
+            f.write(json.dumps({k: v for k, v in rec.items() if k != "roll_10hz_rad"}, allow_nan=False) + "\n")
+    wall = time.monotonic() - t0
+    summary = summarize(records, profiles)
+    sim_s = sum(r["seconds"] for r in records)
+    summary.update({
+        "rides_per_profile": rides, "seconds_per_ride": seconds, "campaign_seed": seed, "plant_variations": vary,
+        "workers": 0 if ray_address else workers, "ray": ray_address, "wall_s": round(wall, 2),
+        "simulated_s": round(sim_s, 2), "sim_s_per_wall_s": round(sim_s / wall, 2) if wall > 0 else None,
+    })
+    (out / "summary.json").write_text(json.dumps(summary, indent=2, allow_nan=False))
+    if report:
+        from twin.campaign.report import write_report
+        write_report(records, summary, out / "report.png")
+    return summary
