@@ -125,6 +125,9 @@ class BalanceConfig:
     # with these poles); adding u_ff = omega^2 P1yd, the support acceleration
     # that holds the mass at P1yd, makes P1y settle at P1yd. False = the paper's law.
     p1yd_feedforward: bool = True
+    # Ours: u += K_s V_s at standstill brings the support (the sideways-rolling rear wheel)
+    # to rest; 0.5/s puts the poles at -3, -1.5, -1 with the DCM pole at -3 and omega = 3.
+    standstill_support_velocity_gain_per_s: float = 0.5
     lambda1: float = -4.0  # locomotion poles lambda1, lambda2 (lambda3 = -omega)
     lambda2: float = -5.0
     k_dob_per_s: float = 5.0  # K_DOB of Eq. (V_by_DOB)
@@ -184,14 +187,6 @@ class ModeConfig:
     transition_goal_gain_per_s: float = 1.5  # weak pull of delta_r toward the mode's goal angle
     stop_brake_gain_nm_per_mps: float = 120.0
     standstill_steer_tolerance_rad: float = 0.03
-    # Ours (issue 15). Below this wheel speed the transition stops steering for balance
-    # (the torque does it) and, stopping, turns the wheel to +-pi/2 at this extra rate.
-    transition_lateral_fade_mps: float = 0.3
-    transition_still_goal_gain_per_s: float = 4.0
-    # A start keeps V_ox below this until the locomotion law takes over: the vectoring law
-    # leaves out the (V_ox/L) V_ry coupling of Eq. (state_eq_run), which grows with speed.
-    transition_speed_max_mps: float = 0.4
-    transition_speed_gain_nm_per_mps: float = 300.0
     # Locomotion that has stalled (V_ox below this though the rider drives) goes back to the
     # transition: the steering law has no authority without rolling speed.
     locomotion_stall_speed_mps: float = 0.08

@@ -227,17 +227,21 @@ class Controller:
         else:
             self.tau_fore_aft_nm = 0.0
             if c.envelope.enabled:
-                delta_f, p1yd, _ = env.step(max(v_ox, 0.0), steer_in, p1yd_request, None, 0.0, dt_s)
+                # Standstill balance assumes delta_f = 0 (paper, before Eq. (tau_drive)): with the front
+                # wheel turned, the sideways-driven rear wheel spins the robot about its front contact.
+                delta_f, p1yd, _ = env.step(max(v_ox, 0.0), 0.0, p1yd_request, None, 0.0, dt_s)
             else:
                 delta_f, p1yd = inputs.front_steer_from_grip(steer_in, c.drive), p1yd_request
             u = standstill.dcm_input(p1y, p1y_dot, p1yd, self.k_xi, g.omega_rps)
             if c.balance.p1yd_feedforward:
                 u += standstill.p1yd_feedforward(p1yd, g.omega_rps)
             if mode == TRANSITION:
-                tau = self._transition(u, tau_demand, v_ox, omega_r, delta_r, yaw_rate, dt_s)
+                tau = self._transition(u, tau_demand, v_ox, omega_r, delta_r, dt_s)
             else:
-                # Standstill and support: Eq. (tau_drive), rear wheel held at +-pi/2.
+                # Standstill and support: Eq. (tau_drive), rear wheel held at +-pi/2, and the
+                # support brought to rest (standstill.support_velocity_feedback).
                 self.rear_steer_target_rad = self.modes.standstill_goal(delta_r)
+                u += standstill.support_velocity_feedback((g.l_f_m / g.l_m) * v_ry, c.balance.standstill_support_velocity_gain_per_s)
                 tau = standstill.standstill_drive_torque(u, delta_r, self.torque_per_accel)
             tau = max(-c.drive.tau_drive_max_nm, min(c.drive.tau_drive_max_nm, tau))
 
@@ -263,7 +267,7 @@ class Controller:
         self._t = (roll, roll_rate, yaw_rate, p1y, p1y_dot, self._p1yd_applied, v_ox, v_ry, v_by, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
         return Commands(0.0, 0.0, 0.0, self._joint_targets)
 
-    def _transition(self, u: float, tau_demand: float, v_ox: float, omega_r: float, delta_r: float, yaw_rate: float, dt_s: float) -> float:
+    def _transition(self, u: float, tau_demand: float, v_ox: float, omega_r: float, delta_r: float, dt_s: float) -> float:
         """delta_r travels by contact-acceleration vectoring (control/transition.py)."""
         g, c = self.geometry, self.config
         # N m of wheel torque per m/s^2 of rear-contact acceleration, along x and along y.
@@ -271,22 +275,14 @@ class Controller:
         if self.modes.direction == "start":
             # Starting: drive (capped) or coast; a brake request while starting is not a start.
             cap = c.mode.transition_forward_torque_max_nm
-            tau_x = max(0.0, min(cap, tau_demand))
-            over = v_ox - c.mode.transition_speed_max_mps
-            if over > 0.0:  # no faster until the locomotion law has taken over
-                tau_x = min(tau_x, -c.mode.transition_speed_gain_nm_per_mps * over)
-            a_x = tau_x / mx_r
+            a_x = max(0.0, min(cap, tau_demand)) / mx_r
         else:
             a_x = -c.mode.stop_brake_gain_nm_per_mps * v_ox / mx_r
         goal = self.modes.standstill_goal(self.rear_steer_target_rad)
-        # The DCM law's u is the support's inertial lateral acceleration; in the heading frame the
-        # turning robot already supplies V_ox r of it (the (V_ox/L) V_ry term of Eq. (state_eq_run)),
-        # which, left out, fed back on itself when a start rolled at speed with delta_r far from 0.
-        a_y = (u - v_ox * yaw_rate) * g.l_m / g.l_f_m  # support acceleration -> rear contact acceleration
+        a_y = u * g.l_m / g.l_f_m  # support acceleration -> rear contact acceleration
         v_w_dot, rate = vectoring(
             a_x, a_y, g.r_r_m * omega_r, delta_r, goal, c.mode.transition_goal_gain_per_s,
             c.balance.min_rolling_speed_mps, c.balance.steer_rate_max_rps,
-            c.mode.transition_lateral_fade_mps, c.mode.transition_still_goal_gain_per_s if self.modes.direction == "stop" else 0.0,
         )
         self.rear_steer_target_rad = max(-HALF_PI, min(HALF_PI, self.rear_steer_target_rad + rate * dt_s))
         # Torque along the heading: each wanted acceleration with its own effective mass.

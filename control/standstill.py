@@ -67,3 +67,18 @@ def p1yd_feedforward(p1yd_m: float, omega_rps: float) -> float:
     Eq. (state_eq), P1y = P1yd is an equilibrium only if u = omega^2 P1yd.
     """
     return omega_rps**2 * p1yd_m
+
+
+def support_velocity_feedback(v_support_mps: float, gain_per_s: float) -> float:
+    """u_v = K_s V_s, m/s^2: our addition to Eq. (u_DCM) that brings the support to rest.
+
+    Eq. (u_DCM) regulates P1y relative to the support but leaves the support's own
+    velocity V_s free (a pole at 0): after a stop the rear wheel kept rolling sideways at
+    delta_r = +-pi/2 and the robot spun about its front contact (0.24 rad/s, seen in
+    MuJoCo), which then spoiled the next start. With u = u_DCM + K_s V_s the closed loop
+    of Eq. (state_eq) plus V_s_dot = u keeps the DCM pole and moves the free pole into
+    the left half-plane (K_s = 0.5/s, omega = 3: poles -3, -1.5, -1; unstable from
+    K_s = omega on; tests/test_control_balance_laws.py). The sign is a balancing
+    robot's: to stop a support moving +y, it first lets the mass lean to -y.
+    """
+    return gain_per_s * v_support_mps

@@ -34,17 +34,8 @@ def vectoring(
     goal_gain_per_s: float,
     min_speed_mps: float,
     rate_limit_rps: float,
-    lateral_fade_speed_mps: float = 0.0,
-    still_goal_gain_per_s: float = 0.0,
 ) -> tuple[float, float]:
-    """Return (v_w_dot in m/s^2, delta_r_dot in rad/s) for the wanted contact accelerations.
-
-    Below `lateral_fade_speed_mps` of wheel speed the steering share of a_y fades out and
-    the pull toward the goal grows by up to `still_goal_gain_per_s` (ours, issue 15): a
-    wheel that barely rolls moves its contact sideways by its torque, not by steering, so
-    steering for a_y there only swung delta_r through 0, where the torque has no lateral
-    authority, and the robot fell while stopping with the brake held.
-    """
+    """Return (v_w_dot in m/s^2, delta_r_dot in rad/s) for the wanted contact accelerations."""
     s, c = math.sin(delta_r_rad), math.cos(delta_r_rad)
     v_w_dot = c * a_x_mps2 + s * a_y_mps2
     v = wheel_speed_mps
@@ -52,7 +43,5 @@ def vectoring(
         # Nearly still: take the forward direction. (Keeping the sign of a small backward
         # creep would turn the wheel the wrong way and lock the start at delta_r = pi/2.)
         v = min_speed_mps
-    w = 1.0 if lateral_fade_speed_mps <= 0.0 else min(1.0, abs(wheel_speed_mps) / lateral_fade_speed_mps)
-    gain = goal_gain_per_s + (1.0 - w) * still_goal_gain_per_s
-    rate = (-s * a_x_mps2 + w * c * a_y_mps2) / v + gain * (goal_rad - delta_r_rad)
+    rate = (-s * a_x_mps2 + c * a_y_mps2) / v + goal_gain_per_s * (goal_rad - delta_r_rad)
     return v_w_dot, max(-rate_limit_rps, min(rate_limit_rps, rate))
