@@ -168,6 +168,10 @@ class EnvelopeConfig:
     # Time constant of the disturbance estimate the governor predicts with: 1/K_VEF,
     # the rate at which the VEF itself follows the disturbance.
     disturbance_filter_s: float = 1.0
+    # The steady rear steer the governor allows: 2/3 of the locomotion law's 0.9 rad clamp,
+    # the rest for transients (cos 0.6 = 0.83: the steering law stays well-conditioned).
+    rear_steer_ss_max_rad: float = 0.6
+    p1yd_rate_max_mps: float = 0.1  # the remote's P1yd: full range (0.065 m) in 0.65 s
     # Feed delta_f into the observer's model (Eq. (V_by_DOB)), so the VEF does not
     # amplify the rider's own steering (False: the paper's footnote read literally).
     delta_f_feedforward: bool = True

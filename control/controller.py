@@ -114,6 +114,8 @@ class Controller:
             delta_f_rate_max_rps=e.delta_f_rate_max_rps,
             disturbance_filter_s=e.disturbance_filter_s,
             min_speed_mps=config.mode.locomotion_on_speed_mps,
+            p1yd_rate_max_mps=e.p1yd_rate_max_mps,
+            rear_steer_ss_max_rad=e.rear_steer_ss_max_rad,
         )
         self.ik = {
             j: LevenbergMarquardtIK(geometry.forelimb if j in FORELIMBS else geometry.hindlimb, track_pitch=j in FORELIMBS)
@@ -229,7 +231,9 @@ class Controller:
             if c.envelope.enabled:
                 # Standstill balance assumes delta_f = 0 (paper, before Eq. (tau_drive)): with the front
                 # wheel turned, the sideways-driven rear wheel spins the robot about its front contact.
-                delta_f, p1yd, _ = env.step(max(v_ox, 0.0), 0.0, p1yd_request, None, 0.0, dt_s)
+                # The transition carries no lean request: P1yd returns to 0 while delta_r travels.
+                p1yd_now = 0.0 if mode == TRANSITION else p1yd_request
+                delta_f, p1yd, _ = env.step(max(v_ox, 0.0), 0.0, p1yd_now, None, 0.0, dt_s)
             else:
                 delta_f, p1yd = inputs.front_steer_from_grip(steer_in, c.drive), p1yd_request
             u = standstill.dcm_input(p1y, p1y_dot, p1yd, self.k_xi, g.omega_rps)

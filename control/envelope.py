@@ -32,8 +32,9 @@ The design, from that analysis:
    disturbances, not to the rider's own steering. The steady state to
    delta_f is then the base loop's, VEF on or off, and the transient peak
    is within a few percent of it above 1 m/s (docs/envelope.md).
-2. A governor bounds the predicted steady-state roll:
-   |phi_ss| <= roll_budget = margin x outrigger angle. In order: the remote's
+2. A governor bounds the predicted steady state: the roll, |phi_ss| <= roll_budget =
+   margin x outrigger angle, and the rear steer, |V_ry_ss| <= V_ox tan(delta_r,ss max)
+   (at a crawl the rear wheel cannot steer the turn a lean asks for). In order: the remote's
    P1yd, then V_byd (the VEF saturates, and may counteract a lean whose own
    effect exceeds the budget), then delta_f (the rider's steer is clipped to
    what is left, never reversed). Full steer therefore turns exactly as
@@ -47,6 +48,8 @@ from __future__ import annotations
 import dataclasses
 import math
 import typing
+
+import numpy as np
 
 from control.locomotion import running_gains
 
@@ -95,6 +98,25 @@ def interval_for(rest_m: float, gain_m_per_unit: float, limit_m: float) -> tuple
     return (a, b) if a <= b else (b, a)
 
 
+def allowed(rest, unit, limits) -> tuple[float, float]:
+    """Values x with |rest_i + unit_i x| <= limits_i for every bound i (intersection of intervals).
+
+    If the bounds cannot all hold (rest alone violates one), the interval of the most
+    violated bound is used, so that x does the most it can to bring it back.
+    """
+    lo, hi = -math.inf, math.inf
+    worst, worst_excess = None, 0.0
+    for r, h, lim in zip(rest, unit, limits):
+        a, b = interval_for(float(r), float(h), float(lim))
+        lo, hi = max(lo, a), min(hi, b)
+        excess = abs(r) - lim
+        if excess > worst_excess:
+            worst, worst_excess = (a, b), excess
+    if lo > hi:
+        return worst if worst is not None else (0.5 * (lo + hi), 0.5 * (lo + hi))
+    return lo, hi
+
+
 def clip(x: float, lo: float, hi: float) -> float:
     return lo if x < lo else hi if x > hi else x
 
@@ -116,7 +138,8 @@ class Envelope:
 
     def __init__(self, omega_rps: float, l_m: float, l_f_m: float, l_eq_m: float, lambda1: float, lambda2: float,
                  roll_budget_rad: float, front_steer_max_rad: float, delta_f_rate_max_rps: float,
-                 disturbance_filter_s: float, min_speed_mps: float) -> None:
+                 disturbance_filter_s: float, min_speed_mps: float, p1yd_rate_max_mps: float,
+                 rear_steer_ss_max_rad: float) -> None:
         self.omega, self.l, self.l_f, self.l_eq = omega_rps, l_m, l_f_m, l_eq_m
         self.lambda1, self.lambda2 = lambda1, lambda2
         self.roll_budget_rad = roll_budget_rad
@@ -127,17 +150,26 @@ class Envelope:
         # The governor's gains are taken at no less than the locomotion law's lowest speed: the
         # response to V_byd vanishes with V_ox, and an unbounded V_byd at a crawl blew up.
         self.min_speed_mps = min_speed_mps
+        self.p1yd_rate_max_mps = p1yd_rate_max_mps
+        self.rear_steer_ss_max_rad = rear_steer_ss_max_rad
         self.reset()
 
     def reset(self) -> None:
         self.delta_f_rad = 0.0
         self.delta_f_rate_rps = 0.0
         self.d_slow_mps2 = 0.0
+        self.p1yd_m = 0.0
         self.status = EnvelopeStatus(self.roll_budget_rad, self.front_steer_max_rad)
 
     def limit_p1yd(self, p1yd_m: float) -> float:
         """At standstill P1y settles at P1yd: |P1yd| within the budget (Eq. (u_DCM) with the feed-forward)."""
         return clip(p1yd_m, -self.p1y_limit_m, self.p1y_limit_m)
+
+    def rate_limited_p1yd(self, p1yd_m: float, dt_s: float) -> float:
+        """P1yd moves toward its target at p1yd_rate_max: a stick flicked to full lean is a lean, not a shove."""
+        step = self.p1yd_rate_max_mps * dt_s
+        self.p1yd_m += clip(p1yd_m - self.p1yd_m, -step, step)
+        return self.p1yd_m
 
     def steer_allowance_rad(self, v_ox_mps: float) -> float:
         """|delta_f| that alone brings the predicted roll to the budget at this speed (<= the wheel's range)."""
@@ -162,39 +194,41 @@ class Envelope:
         limited = []
         # Eq. (K_P) is singular at L_f omega; the locomotion law never runs that fast (speed limit).
         v = clip(v_ox_mps, self.min_speed_mps, 0.9 * self.l_f * self.omega)
-        lim = self.p1y_limit_m
+        # Two bounds on the predicted steady state: the roll budget on P1y, and the rear
+        # steer's feasibility on V_ry (a turn the rear wheel cannot hold at this speed is no turn).
+        limits = np.array([self.p1y_limit_m, v * math.tan(self.rear_steer_ss_max_rad)])
         p1yd = self.limit_p1yd(p1yd_m)
         if p1yd != p1yd_m:
             limited.append("p1yd")
+        p1yd = self.rate_limited_p1yd(p1yd, dt_s)
         gains = (self.omega, v, self.l, self.l_f, self.lambda1, self.lambda2)
-        # Unit responses of the steady-state P1y (linear in each input).
-        h_p = steady_state(*gains, p1yd_m=1.0).p1y_m
-        h_b = steady_state(*gains, v_byd_mps=1.0).p1y_m
-        h_f = steady_state(*gains, delta_f_rad=1.0).p1y_m
-        h_d = steady_state(*gains, d_mps2=1.0).p1y_m
+        # Unit responses of the steady state (P1y, V_ry), linear in each input.
+        unit = lambda **kw: np.array(steady_state(*gains, **kw)[:2])  # noqa: E731
+        h_p, h_b, h_f, h_d = unit(p1yd_m=1.0), unit(v_byd_mps=1.0), unit(delta_f_rad=1.0), unit(d_mps2=1.0)
         # The governor predicts a steady state: it uses the disturbance's slow part. (The raw
         # estimate moves with every transient, and a limit that follows it closes a fast loop
         # through the steering that oscillated at ~2 Hz at 2 m/s in MuJoCo.)
         self.d_slow_mps2 += (d_ext_mps2 - self.d_slow_mps2) * min(1.0, dt_s / self.disturbance_filter_s)
         rest = h_d * self.d_slow_mps2
         if p1yd != 0.0:  # the remote's lean request first (inside the budget on its own)
-            lo, hi = interval_for(rest, h_p, lim)
+            lo, hi = allowed(rest, h_p, limits)
             clipped = clip(p1yd, min(lo, 0.0), max(hi, 0.0))
             if clipped != p1yd:
                 limited.append("p1yd")
             p1yd = clipped
-        rest += h_p * p1yd
+            self.p1yd_m = p1yd
+        rest = rest + h_p * p1yd
         if v_byd_mps is not None:  # the VEF saturates; it may counteract an over-large disturbance
-            lo, hi = interval_for(rest, h_b, lim)
+            lo, hi = allowed(rest, h_b, limits)
             clipped = clip(v_byd_mps, lo, hi)
             if clipped != v_byd_mps:
                 limited.append("lean" if rider_lean_input else "p1yd")
             v_byd_mps = clipped
-            rest += h_b * v_byd_mps
+            rest = rest + h_b * v_byd_mps
         # The front steer: full steer asks for what the budget leaves in its direction (at most the
         # wheel's range), so it turns as tightly as the budget allows; never reversed; rate limited.
         rng = self.front_steer_max_rad
-        lo, hi = interval_for(rest, h_f, lim)
+        lo, hi = allowed(rest, h_f, limits)
         lo, hi = min(lo, 0.0), max(hi, 0.0)
         steer = clip(steer_norm, -1.0, 1.0)
         allowance = min(rng, hi if steer >= 0 else -lo)
@@ -213,7 +247,7 @@ class Envelope:
             steer_limit_rad=allowance,
             limiting=bool(limited),
             limited=tuple(dict.fromkeys(limited)),
-            predicted_roll_rad=-math.asin(clip(total / self.l_eq, -1.0, 1.0)),
+            predicted_roll_rad=-math.asin(clip(float(total[0]) / self.l_eq, -1.0, 1.0)),
             predicted_yaw_rate_rps=ss.yaw_rate_rps,
         )
         return new, p1yd, v_byd_mps
