@@ -128,6 +128,7 @@ class BalanceConfig:
     # Ours: u += K_s V_s at standstill brings the support (the sideways-rolling rear wheel)
     # to rest; 0.5/s puts the poles at -3, -1.5, -1 with the DCM pole at -3 and omega = 3.
     standstill_support_velocity_gain_per_s: float = 0.5
+    standstill_p1yd_free_m: float = 0.005  # ... faded out as |P1yd| grows to this
     lambda1: float = -4.0  # locomotion poles lambda1, lambda2 (lambda3 = -omega)
     lambda2: float = -5.0
     k_dob_per_s: float = 5.0  # K_DOB of Eq. (V_by_DOB)
@@ -171,7 +172,7 @@ class EnvelopeConfig:
     # The steady rear steer the governor allows: 2/3 of the locomotion law's 0.9 rad clamp,
     # the rest for transients (cos 0.6 = 0.83: the steering law stays well-conditioned).
     rear_steer_ss_max_rad: float = 0.6
-    p1yd_rate_max_mps: float = 0.1  # the remote's P1yd: full range (0.065 m) in 0.65 s
+    p1yd_rate_max_mps: float = 0.25  # the remote's P1yd: full range (0.065 m) in 0.26 s
     # Feed delta_f into the observer's model (Eq. (V_by_DOB)), so the VEF does not
     # amplify the rider's own steering (False: the paper's footnote read literally).
     delta_f_feedforward: bool = True

@@ -225,15 +225,20 @@ class Controller:
                 if c.fore_aft.enabled and self.cpg.gait != "stop"
                 else 0.0
             )
-            tau = inputs.speed_limited(tau_demand + self.tau_fore_aft_nm, v_ox, self.v_limit_mps, c.drive)
+            v_limit = self.v_limit_mps
+            if c.envelope.enabled:
+                v_limit = env.speed_allowance_mps(self.v_limit_mps)
+                if v_limit < self.v_limit_mps - 1e-6 and v_ox > v_limit:
+                    env.status.limited = env.status.limited + ("speed",)
+                    env.status.limiting = True
+            tau = inputs.speed_limited(tau_demand + self.tau_fore_aft_nm, v_ox, v_limit, c.drive)
         else:
             self.tau_fore_aft_nm = 0.0
             if c.envelope.enabled:
                 # Standstill balance assumes delta_f = 0 (paper, before Eq. (tau_drive)): with the front
                 # wheel turned, the sideways-driven rear wheel spins the robot about its front contact.
                 # The transition carries no lean request: P1yd returns to 0 while delta_r travels.
-                p1yd_now = 0.0 if mode == TRANSITION else p1yd_request
-                delta_f, p1yd, _ = env.step(max(v_ox, 0.0), 0.0, p1yd_now, None, 0.0, dt_s)
+                delta_f, p1yd = env.step_standstill(0.0 if mode == TRANSITION else p1yd_request, dt_s)
             else:
                 delta_f, p1yd = inputs.front_steer_from_grip(steer_in, c.drive), p1yd_request
             u = standstill.dcm_input(p1y, p1y_dot, p1yd, self.k_xi, g.omega_rps)
@@ -245,7 +250,10 @@ class Controller:
                 # Standstill and support: Eq. (tau_drive), rear wheel held at +-pi/2, and the
                 # support brought to rest (standstill.support_velocity_feedback).
                 self.rear_steer_target_rad = self.modes.standstill_goal(delta_r)
-                u += standstill.support_velocity_feedback((g.l_f_m / g.l_m) * v_ry, c.balance.standstill_support_velocity_gain_per_s)
+                # A remote lean (P1yd) held at standstill needs the support to keep accelerating
+                # (u_ff = omega^2 P1yd): the support is brought to rest only when no lean is asked for.
+                hold = max(0.0, 1.0 - abs(p1yd) / c.balance.standstill_p1yd_free_m)
+                u += hold * standstill.support_velocity_feedback((g.l_f_m / g.l_m) * v_ry, c.balance.standstill_support_velocity_gain_per_s)
                 tau = standstill.standstill_drive_torque(u, delta_r, self.torque_per_accel)
             tau = max(-c.drive.tau_drive_max_nm, min(c.drive.tau_drive_max_nm, tau))
 

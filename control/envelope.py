@@ -171,6 +171,25 @@ class Envelope:
         self.p1yd_m += clip(p1yd_m - self.p1yd_m, -step, step)
         return self.p1yd_m
 
+    def speed_allowance_mps(self, v_max_mps: float, share: float = 0.8) -> float:
+        """The highest speed (<= v_max) at which the slow disturbance alone (a held lean, a slope)
+        uses at most `share` of the roll budget: the loop's response to it grows steeply with
+        V_ox (Eq. (K_P)'s 1/(L_f omega - V_ox)), so a held full lean at top speed is slowed down."""
+        d = abs(self.d_slow_mps2)
+        if d < 1e-9:
+            return v_max_mps
+        target = share * self.p1y_limit_m
+        resp = lambda v: abs(steady_state(self.omega, v, self.l, self.l_f, self.lambda1, self.lambda2, d_mps2=d).p1y_m)  # noqa: E731
+        if resp(v_max_mps) <= target:
+            return v_max_mps
+        lo, hi = self.min_speed_mps, v_max_mps
+        if resp(lo) > target:
+            return lo
+        for _ in range(20):  # bisection: the response grows with speed
+            mid = 0.5 * (lo + hi)
+            lo, hi = (mid, hi) if resp(mid) <= target else (lo, mid)
+        return lo
+
     def steer_allowance_rad(self, v_ox_mps: float) -> float:
         """|delta_f| that alone brings the predicted roll to the budget at this speed (<= the wheel's range)."""
         v = clip(v_ox_mps, 0.0, 0.9 * self.l_f * self.omega)
@@ -178,6 +197,21 @@ class Envelope:
         if abs(h_f) < 1e-12:
             return self.front_steer_max_rad
         return min(self.front_steer_max_rad, self.p1y_limit_m / abs(h_f))
+
+    def step_standstill(self, p1yd_m: float, dt_s: float) -> tuple[float, float]:
+        """Outside locomotion: delta_f back to 0 (standstill balance assumes it, paper before
+        Eq. (tau_drive)), P1yd within the static budget. Returns (delta_f, P1yd)."""
+        p1yd = self.limit_p1yd(p1yd_m)
+        limited = ("p1yd",) if p1yd != p1yd_m else ()
+        self.p1yd_m = p1yd  # the DCM law takes P1yd steps (the riderless scenario); no rate limit here
+        step_max = self.delta_f_rate_max_rps * dt_s
+        new = self.delta_f_rad + clip(-self.delta_f_rad, -step_max, step_max)
+        self.delta_f_rate_rps = (new - self.delta_f_rad) / dt_s if dt_s > 0 else 0.0
+        self.delta_f_rad = new
+        self.d_slow_mps2 = 0.0
+        self.status = EnvelopeStatus(self.roll_budget_rad, 0.0, bool(limited), limited,
+                                     -math.asin(clip(p1yd / self.l_eq, -1.0, 1.0)), 0.0)
+        return new, p1yd
 
     def step(self, v_ox_mps: float, steer_norm: float, p1yd_m: float, v_byd_mps: float | None,
              d_ext_mps2: float, dt_s: float, rider_lean_input: bool = True) -> tuple[float, float, float | None]:
