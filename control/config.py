@@ -195,6 +195,7 @@ class ModeConfig:
     # Locomotion that has stalled (V_ox below this though the rider drives) goes back to the
     # transition: the steering law has no authority without rolling speed.
     locomotion_stall_speed_mps: float = 0.08
+    transition_lateral_authority_min: float = 0.5  # |sin delta_r| down to which the torque keeps full lateral authority
     # Fallen (ours): well past the 0.088 rad outriggers, where the robot rolls onto its side.
     fallen_roll_rad: float = 0.25
     fallen_outrigger_rad: float = 0.12  # past the outriggers (they touch at 0.088 rad) ...

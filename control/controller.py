@@ -300,7 +300,14 @@ class Controller:
         # Torque along the heading: each wanted acceleration with its own effective mass.
         s, co = math.sin(delta_r), math.cos(delta_r)
         del v_w_dot
-        return co * mx_r * a_x + s * my_r * a_y
+        # The wheel pushes along its heading, so a torque T moves the contact sideways by only
+        # s T: with the projection s * my * a_y the DCM law's gain falls as s^2 while delta_r
+        # travels, below omega^2 (unstable) for |s| < 0.7 with these poles, and a stop that
+        # crawled to rest at delta_r ~ 0.7 fell. Ours (issue 15): the lateral share is divided by
+        # s instead (full authority) down to |s| = s_min, where the forward side effect is bounded.
+        s_min = c.mode.transition_lateral_authority_min
+        lateral = s / max(s * s, s_min * s_min)
+        return co * mx_r * a_x + lateral * my_r * a_y
 
     def _filter_wheel_accel(self, omega_r: float, dt_s: float) -> None:
         if self.prev_wheel_rps is not None and dt_s > 0:

@@ -66,8 +66,11 @@ def _run_ray(jobs: list, address: str, progress: bool):
         raise RuntimeError("Ray is not installed: pip install -e '.[cluster]'") from None
     started_here = not ray.is_initialized()
     if started_here:
-        ray.init(address=None if address == "local" else address, include_dashboard=False,
-                 log_to_driver=False, configure_logging=False)
+        # "local": start a one-machine Ray instance here (tests); else "auto" or a cluster address.
+        # (Ray 2.61 listens on all interfaces whatever node IP it is given: README, "Ray".)
+        local = address == "local"
+        ray.init(address=None if local else address, include_dashboard=False, log_to_driver=False,
+                 configure_logging=False, **({"_node_ip_address": "127.0.0.1"} if local else {}))
     try:
         remote = ray.remote(_ride_job)
         pending = [remote.remote(job) for job in jobs]
