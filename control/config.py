@@ -185,6 +185,11 @@ class ModeConfig:
     throttle_start: float = 0.05  # throttle that starts the standstill -> locomotion transition
     locomotion_on_speed_mps: float = 0.2  # enter the locomotion law above this
     locomotion_on_steer_rad: float = 0.6  # ... and with |delta_r| below this (cos 0.83: the law is well-conditioned)
+    # ... or (ours, issue 15) above this speed with |delta_r| up to the locomotion clamp: a transition
+    # that rolls fast with the wheel turned runs away (each turn throws the mass outward, the DCM law
+    # turns the wheel further), and only the steering law models that coupling.
+    locomotion_on_fast_speed_mps: float = 0.4
+    locomotion_on_fast_steer_rad: float = 0.9
     locomotion_off_speed_mps: float = 0.15  # below this with no throttle: go back to standstill
     # While delta_r travels, part of the forward torque pushes sideways; cap it so
     # that the balance torque dominates until the locomotion law takes over.

@@ -47,6 +47,8 @@ class ModeMachine:
     def locomotion_law_allowed(self, v_ox_mps: float, delta_r_rad: float) -> bool:
         """The guard of the locomotion law: rolling forward fast enough, rear wheel near straight."""
         c = self.config
+        if v_ox_mps >= c.locomotion_on_fast_speed_mps and abs(delta_r_rad) <= c.locomotion_on_fast_steer_rad:
+            return True  # rolling fast with the wheel still turned: only the steering law can hold the turn
         return v_ox_mps >= c.locomotion_on_speed_mps and abs(delta_r_rad) <= c.locomotion_on_steer_rad
 
     def has_fallen(self, roll_rad: float, roll_rate_rps: float, omega_rps: float) -> bool:
