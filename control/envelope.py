@@ -82,6 +82,68 @@ def steady_state(
     return SteadyState(p1y, v_ry, (v_ox_mps * delta_f_rad - v_ry) / l_m)
 
 
+def closed_loop(omega_rps: float, v_ox_mps: float, l_m: float, l_f_m: float, lambda1: float, lambda2: float,
+                k_dob_per_s: float, k_vef_per_s: float, vef: bool, delta_f_feedforward: bool,
+                steer_servo_s: float = 0.03) -> tuple[np.ndarray, np.ndarray]:
+    """The linear closed loop for the analysis (docs/envelope.md), as A, B with x_dot = A x + B w.
+
+    x = [P1y, W, V_ry, delta_f, d_hat, V_byd]: Eq. (state_eq_run) with the delta_f terms of the
+    module docstring, Eq. (u_run) with the gains of Eq. (K_P), a first-order front steering
+    servo (delta_f follows its command with `steer_servo_s`), the observer of Eq. (V_by_DOB)
+    (d_hat, with delta_f fed into its model or not) and the VEF (V_byd_dot = d_hat - K_VEF V_byd).
+    w = [delta_f command, d]. Without the VEF, d_hat and V_byd are decoupled stable states.
+    """
+    k = running_gains(omega_rps, v_ox_mps, l_m, l_f_m, lambda1, lambda2)
+    v, l, lr = v_ox_mps, l_m, l_m - l_f_m
+    a, b = np.zeros((6, 6)), np.zeros((6, 2))
+    a[0, 1], a[0, 2] = 1.0, -l_f_m / l
+    a[3, 3], b[3, 0] = -1.0 / steer_servo_s, 1.0 / steer_servo_s
+    # W_dot = omega^2 P1y + (V/L) V_ry - (V^2/L) delta_f - (L_r/L) V delta_f_dot + d
+    w_row = np.zeros(6)
+    w_row[0], w_row[2], w_row[3] = omega_rps**2, v / l, -(v**2) / l
+    w_row -= (lr / l) * v * a[3]
+    w_b = -(lr / l) * v * b[3] + np.array([0.0, 1.0])
+    a[1], b[1] = w_row, w_b
+    a[2, 0], a[2, 1], a[2, 2] = k.k_p, k.k_v, k.k_ry  # u = V_ry_dot, Eq. (u_run) ...
+    if vef:
+        a[2, 5] = -k.k_v  # ... regulated to V_byd
+        # d_hat_dot = K_DOB (W_dot - model_dot - d_hat), model_dot = omega^2 P1y + (V/L) V_ry (+ delta_f terms)
+        resid, resid_b = w_row.copy(), w_b.copy()
+        resid[0] -= omega_rps**2
+        resid[2] -= v / l
+        if delta_f_feedforward:
+            resid[3] += v**2 / l
+            resid += (lr / l) * v * a[3]
+            resid_b += (lr / l) * v * b[3]
+        a[4], b[4] = k_dob_per_s * resid, k_dob_per_s * resid_b
+        a[4, 4] -= k_dob_per_s
+        a[5, 4], a[5, 5] = 1.0, -k_vef_per_s
+    else:
+        a[4, 4] = a[5, 5] = -1.0
+    return a, b
+
+
+def steady_gains(a: np.ndarray, b: np.ndarray, v_ox_mps: float, l_m: float, l_eq_m: float) -> dict:
+    """Steady-state yaw rate, roll and delta_r per unit delta_f command and per unit d (from closed_loop)."""
+    xs = -np.linalg.solve(a, b)
+    out = {}
+    for j, name in enumerate(("delta_f", "d")):
+        p1y, v_ry, df = xs[0, j], xs[2, j], xs[3, j]
+        out[name] = {"yaw_rate": (v_ox_mps * df - v_ry) / l_m, "roll": -p1y / l_eq_m,
+                     "delta_r": v_ry / max(v_ox_mps, 1e-9)}
+    return out
+
+
+def unit_responses(omega_rps: float, v_ox_mps: float, l_m: float, l_f_m: float, lambda1: float, lambda2: float):
+    """steady_state()'s (P1y, V_ry) per unit P1yd, V_byd, delta_f and d, as four 2-vectors (one gain evaluation)."""
+    k = running_gains(omega_rps, v_ox_mps, l_m, l_f_m, lambda1, lambda2)
+    c = k.k_v * l_f_m / l_m + k.k_ry
+    det = -omega_rps * lambda1 * lambda2
+    vl, v2l, w2 = v_ox_mps / l_m, v_ox_mps**2 / l_m, omega_rps**2
+    return (np.array([vl * k.k_p, -w2 * k.k_p]) / det, np.array([vl * k.k_v, -w2 * k.k_v]) / det,
+            np.array([-c * v2l, k.k_p * v2l]) / det, np.array([c, -k.k_p]) / det)
+
+
 def delta_f_model_dot(v_ox_mps: float, l_m: float, l_f_m: float, delta_f_rad: float, delta_f_rate_rps: float) -> float:
     """The front steer's part of V_by_dot, m/s^2: -(V_ox^2/L) delta_f - (L_r/L) V_ox delta_f_dot.
 
@@ -174,21 +236,20 @@ class Envelope:
     def speed_allowance_mps(self, v_max_mps: float, share: float = 0.8) -> float:
         """The highest speed (<= v_max) at which the slow disturbance alone (a held lean, a slope)
         uses at most `share` of the roll budget: the loop's response to it grows steeply with
-        V_ox (Eq. (K_P)'s 1/(L_f omega - V_ox)), so a held full lean at top speed is slowed down."""
+        V_ox (Eq. (K_P)'s 1/(L_f omega - V_ox)), so a held full lean at top speed is slowed down.
+
+        Closed form: |P1y| = c d / |det| with c = (omega-l1)(omega-l2) L_f/(L_f omega - V) + K_ry.
+        """
         d = abs(self.d_slow_mps2)
         if d < 1e-9:
             return v_max_mps
-        target = share * self.p1y_limit_m
-        resp = lambda v: abs(steady_state(self.omega, v, self.l, self.l_f, self.lambda1, self.lambda2, d_mps2=d).p1y_m)  # noqa: E731
-        if resp(v_max_mps) <= target:
-            return v_max_mps
-        lo, hi = self.min_speed_mps, v_max_mps
-        if resp(lo) > target:
-            return lo
-        for _ in range(20):  # bisection: the response grows with speed
-            mid = 0.5 * (lo + hi)
-            lo, hi = (mid, hi) if resp(mid) <= target else (lo, mid)
-        return lo
+        w, l1, l2 = self.omega, self.lambda1, self.lambda2
+        c_max = share * self.p1y_limit_m * abs(w * l1 * l2) / d
+        k_ry = l1 + l2 - w
+        a = (w - l1) * (w - l2) * self.l_f
+        if c_max - k_ry <= 0.0:
+            return self.min_speed_mps
+        return clip(self.l_f * w - a / (c_max - k_ry), self.min_speed_mps, v_max_mps)
 
     def steer_allowance_rad(self, v_ox_mps: float) -> float:
         """|delta_f| that alone brings the predicted roll to the budget at this speed (<= the wheel's range)."""
@@ -236,9 +297,7 @@ class Envelope:
             limited.append("p1yd")
         p1yd = self.rate_limited_p1yd(p1yd, dt_s)
         gains = (self.omega, v, self.l, self.l_f, self.lambda1, self.lambda2)
-        # Unit responses of the steady state (P1y, V_ry), linear in each input.
-        unit = lambda **kw: np.array(steady_state(*gains, **kw)[:2])  # noqa: E731
-        h_p, h_b, h_f, h_d = unit(p1yd_m=1.0), unit(v_byd_mps=1.0), unit(delta_f_rad=1.0), unit(d_mps2=1.0)
+        h_p, h_b, h_f, h_d = unit_responses(*gains)
         # The governor predicts a steady state: it uses the disturbance's slow part. (The raw
         # estimate moves with every transient, and a limit that follows it closes a fast loop
         # through the steering that oscillated at ~2 Hz at 2 m/s in MuJoCo.)

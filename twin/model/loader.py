@@ -6,10 +6,16 @@ edits of it through ``mujoco.MjSpec`` so that nothing is written twice.
 
 from __future__ import annotations
 
+import logging
 import math
 from pathlib import Path
 
 import mujoco
+
+# MuJoCo writes its warnings to MUJOCO_LOG.TXT in the working directory by default; the twin's
+# warnings belong in its log (and tests must not write into the checkout).
+_log = logging.getLogger("twin.mujoco")
+mujoco.set_mju_user_warning(lambda msg: _log.warning("MuJoCo: %s", msg))
 
 MODEL_DIR = Path(__file__).resolve().parent
 SCENE_XML = MODEL_DIR / "scene.xml"
