@@ -252,3 +252,65 @@ def test_a_command_while_the_twin_is_offline_shows_the_503_message(service, page
     err.wait_for(timeout=5000)
     assert "offline" in err.inner_text()
     assert _wait(lambda: service.client.get("/api/health").json()["twin"] == "online", 40)
+
+
+def test_a_newcomer_full_throttle_full_diagonal_brake_and_go_stays_upright(service, page, artifacts_dir):
+    """Issue 15's newcomer, with the mouse: full throttle to top speed, then the stick up and to the
+    right, then a full brake to standstill and at once full throttle again. No outrigger contact."""
+    x, y = _joystick_centre(page)
+    seen_modes, peak = set(), 0.0
+
+    def watch(seconds):
+        nonlocal peak
+        end = time.monotonic() + seconds
+        while time.monotonic() < end:
+            s = service.state()
+            seen_modes.add(s["mode"])
+            peak = max(peak, abs(s["roll_rad"]))
+            time.sleep(0.05)
+
+    def until(pred, timeout_s):
+        end = time.monotonic() + timeout_s
+        while time.monotonic() < end:
+            s = service.state()
+            seen_modes.add(s["mode"])
+            if pred(s):
+                return True
+            watch(0.1)
+        return False
+
+    page.mouse.move(x, y)
+    page.mouse.down()
+    page.mouse.move(x, y - 90, steps=3)  # full throttle
+    assert until(lambda s: s["v_ox_mps"] > 2.0, 30), service.state()["v_ox_mps"]
+    page.mouse.move(x + 90, y - 90, steps=2)  # full diagonal: up and to the right
+    watch(1.5)
+    note = page.locator("[data-testid=envelope-note]")
+    assert note.is_visible() and "steering" in note.inner_text() and "limited at this speed" in note.inner_text()
+    watch(3.0)
+    page.screenshot(path=str(artifacts_dir / "dashboard_turn_at_speed.png"))
+    page.mouse.move(x, y + 90, steps=2)  # full brake
+    assert until(lambda s: s["mode"] == "standstill", 20), service.state()["mode"]
+    page.mouse.move(x, y - 90, steps=2)  # and at once full throttle again
+    assert until(lambda s: s["mode"] == "locomotion" and s["v_ox_mps"] > 0.5, 15), service.state()
+    watch(2.0)
+    page.mouse.up()
+    s = service.state()
+    assert "fallen" not in seen_modes
+    assert s["outrigger_events"] == 0, f"outrigger contacts, peak roll {peak:.3f} rad"
+    assert peak < 0.088
+
+
+def test_a_fall_shows_the_banner_and_its_reset_button_stands_the_robot_up(service, page):
+    banner = page.locator("[data-testid=fallen-banner]")
+    assert banner.is_hidden()
+    time.sleep(1.0)
+    r = service.client.post("/api/sim/push", json={"force_n": [0, 2000, 0], "duration_s": 1.0})
+    assert r.status_code == 200, r.text
+    assert _wait(lambda: banner.is_visible(), 10)
+    assert page.locator("[data-testid=mode]").inner_text() == "fallen"
+    assert service.state()["tau_drive_nm"] == 0.0
+    page.locator("[data-testid=fallen-reset]").click()
+    assert _wait(lambda: banner.is_hidden(), 10)
+    assert _wait(lambda: service.state()["mode"] == "standstill" and service.state()["t"] > 2.0, 10)
+    assert abs(service.state()["roll_rad"]) < 0.01

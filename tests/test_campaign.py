@@ -1,0 +1,113 @@
+"""Issue 15, item 4: the robustness campaign as a product feature (small settings; `make campaign` runs the full one)."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+
+import pytest
+
+from twin.campaign import PROFILES, InputTrace, make_profile, replay, run_campaign, run_ride
+from twin.campaign.ride import ride_seed, vary_plant
+
+SUMMARY_KEYS = {"rides", "capsized", "contact_free", "peak_roll_p50_rad", "peak_roll_max_rad"}
+
+
+@pytest.fixture(scope="module")
+def small_campaign(tmp_path_factory):
+    out = tmp_path_factory.mktemp("campaign")
+    summary = run_campaign(list(PROFILES), rides=2, seconds=8.0, workers=2, out=out, progress=False)
+    return out, summary
+
+
+def test_a_small_campaign_writes_the_summary_the_rides_and_the_report(small_campaign):
+    out, summary = small_campaign
+    assert set(summary["profiles"]) == set(PROFILES)
+    for name, p in summary["profiles"].items():
+        assert SUMMARY_KEYS <= set(p), name
+        assert p["rides"] == 2
+        assert 0 <= p["capsized"] <= 2 and 0 <= p["contact_free"] <= 2
+        assert 0.0 <= p["peak_roll_p50_rad"] <= p["peak_roll_max_rad"]
+    assert json.loads((out / "summary.json").read_text()) == summary
+    lines = [json.loads(x) for x in (out / "rides.jsonl").read_text().splitlines()]
+    assert len(lines) == 2 * len(PROFILES)
+    for r in lines:
+        assert {"rider_mass_kg", "cog_height_offset_m", "imu_roll_bias_rad", "gyro_bias_rps", "noise_scale"} <= set(r["plant"])
+        failed = r["capsized"] or not r["contact_free"]
+        assert ("trace_file" in r) == failed  # every failing ride keeps its input trace, only those
+        if failed:
+            assert InputTrace.load(out / r["trace_file"]).meta["profile"] == r["profile"]
+    png = (out / "report.png").read_bytes()
+    assert png[:8] == b"\x89PNG\r\n\x1a\n" and len(png) > 20_000
+    assert summary["workers"] == 2 and summary["sim_s_per_wall_s"] > 0
+
+
+def test_rider_profiles_are_seeded_people():
+    for name in PROFILES:
+        a, b = make_profile(name, 5), make_profile(name, 5)
+        state = {"v_ox_mps": 0.0}
+        seq_a = [a(state) for _ in range(500)]
+        assert seq_a == [b(state) for _ in range(500)]
+        assert seq_a != [make_profile(name, 6)(state) for _ in range(500)]
+
+
+def test_plant_variations_cover_the_issue_ranges():
+    plants = [vary_plant("cautious", True, ride_seed("cautious", i)) for i in range(200)]
+    masses = [p.rider_mass_kg for p in plants]
+    cogs = [p.cog_height_offset_m for p in plants]
+    assert 45.0 <= min(masses) < 50.0 and 105.0 < max(masses) <= 110.0
+    assert -0.05 <= min(cogs) < -0.04 and 0.04 < max(cogs) <= 0.05
+    noise = [p.sensors["gyro_noise_rps"] / 0.002 for p in plants]
+    assert 1.0 <= min(noise) and max(noise) <= 2.0 and max(noise) > 1.9
+
+
+def test_an_input_trace_re_simulates_exactly_every_field_equal(tmp_path):
+    rec = run_ride("newcomer", 11, 6.0, keep_trace="always")
+    path = InputTrace.from_json(rec["trace"]).save(tmp_path / "ride.json")
+    final_a, states_a = replay(InputTrace.load(path), every_s=1.0)
+    final_b, states_b = replay(InputTrace.load(path), every_s=1.0)
+    assert states_a == states_b and final_a == final_b  # same state at the same t, every field
+    assert final_a["t"] == pytest.approx(rec["seconds"])
+    assert abs(final_a["roll_rad"]) <= rec["peak_roll_rad"] + 1e-12
+
+
+def test_the_replay_cli_re_simulates_a_failing_ride_file(tmp_path):
+    rec = run_ride("aggressive", 3, 4.0, keep_trace="always")
+    path = InputTrace.from_json(rec["trace"]).save(tmp_path / "ride.json")
+    out = subprocess.run([sys.executable, "-m", "twin.campaign.cli", "replay", str(path), "--fields", "all"],
+                         capture_output=True, text=True, timeout=120)
+    assert out.returncode == 0, out.stderr
+    state = json.loads(out.stdout)
+    assert state == replay(InputTrace.load(path))
+
+
+@pytest.mark.parametrize("content,message", [
+    ("not json", "not JSON"),
+    (json.dumps({"format": "something else"}), "not a koraidon-input-trace"),
+    (json.dumps({"format": "koraidon-input-trace", "version": 99, "tick_s": 0.01}), "version"),
+])
+def test_a_bad_trace_file_gets_a_clear_error_and_exit_2(tmp_path, content, message):
+    path = tmp_path / "bad.json"
+    path.write_text(content)
+    out = subprocess.run([sys.executable, "-m", "twin.campaign.cli", "replay", str(path)], capture_output=True, text=True, timeout=60)
+    assert out.returncode == 2 and message in out.stderr
+
+
+@pytest.mark.parametrize("args", [["--profiles", "reckless"], ["--rides", "0"], ["--workers", "-1"]])
+def test_bad_campaign_arguments_are_refused(args, tmp_path):
+    out = subprocess.run([sys.executable, "-m", "twin.campaign.cli", "run", *args, "--out", str(tmp_path)],
+                         capture_output=True, text=True, timeout=60)
+    assert out.returncode == 2 and out.stderr
+
+
+def test_the_same_campaign_runs_on_a_local_ray_instance(tmp_path):
+    import ray  # noqa: F401  (the cluster extra: make test installs it)
+
+    summary = run_campaign(["cautious", "riderless"], rides=2, seconds=4.0, out=tmp_path, ray_address="local",
+                           progress=False, report=False)
+    local = run_campaign(["cautious", "riderless"], rides=2, seconds=4.0, workers=1, out=tmp_path / "local",
+                         progress=False, report=False)
+    assert summary["ray"] == "local" and summary["profiles"]["cautious"]["rides"] == 2
+    rides = lambda d: sorted(json.loads(x)["peak_roll_rad"] for x in (d / "rides.jsonl").read_text().splitlines())  # noqa: E731
+    assert rides(tmp_path) == rides(tmp_path / "local")  # the same rides, wherever they ran
