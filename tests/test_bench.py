@@ -6,7 +6,7 @@ import json
 
 import pytest
 
-from bench import latency, load, loop, memory
+from bench import campaign, latency, load, loop, memory
 from bench.common import RESULTS
 
 
@@ -46,3 +46,12 @@ def test_memory_benchmark_reports_a_slope():
     data = _result("memory")
     assert data["sim_minutes"] >= 1.5 and data["peak_rss_mb"] > 10
     assert isinstance(data["slope_after_first_minute_mb_per_sim_min"], float)
+
+
+def test_campaign_benchmark_compares_all_workers_with_one():
+    res = campaign.run(short=True)
+    data = _result("campaign")
+    assert data["one_worker"]["workers"] == 1 and data["all_workers"]["workers"] == data["cores"]
+    assert data["speedup_all_over_one"] == pytest.approx(
+        res["all_workers"]["sim_s_per_wall_s"] / res["one_worker"]["sim_s_per_wall_s"], rel=1e-9)
+    assert data["one_worker"]["simulated_s"] == pytest.approx(data["all_workers"]["simulated_s"])  # the same rides
