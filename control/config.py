@@ -125,9 +125,11 @@ class BalanceConfig:
     # with these poles); adding u_ff = omega^2 P1yd, the support acceleration
     # that holds the mass at P1yd, makes P1y settle at P1yd. False = the paper's law.
     p1yd_feedforward: bool = True
-    # Ours: u += K_s V_s at standstill brings the support (the sideways-rolling rear wheel)
-    # to rest; 0.5/s puts the poles at -3, -1.5, -1 with the DCM pole at -3 and omega = 3.
-    standstill_support_velocity_gain_per_s: float = 0.5
+    # Ours (standstill.support_feedback): u += K_s V_s + K_i X_s at standstill brings the support
+    # (the sideways-rolling rear wheel) to rest where it stood; poles -3, -0.74 +- 0.39j, -0.81.
+    standstill_support_velocity_gain_per_s: float = 0.7
+    standstill_support_position_gain_per_s2: float = 0.19
+    standstill_support_position_max_m: float = 0.5  # anti-windup of X_s
     standstill_p1yd_free_m: float = 0.005  # ... faded out as |P1yd| grows to this
     lambda1: float = -4.0  # locomotion poles lambda1, lambda2 (lambda3 = -omega)
     lambda2: float = -5.0

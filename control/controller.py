@@ -17,7 +17,7 @@ from control.envelope import Envelope, delta_f_model_dot
 from control.config import FORELIMBS, LIMBS, ControlConfig, RobotGeometry, speed_limit_mps
 from control.cpg import Cpg
 from control.ik import LevenbergMarquardtIK
-from control.mode import FALLEN, HALF_PI, LOCOMOTION, SUPPORT, TRANSITION, ModeMachine
+from control.mode import FALLEN, HALF_PI, LOCOMOTION, STANDSTILL, SUPPORT, TRANSITION, ModeMachine
 from control.trajectory import in_stance, toe_target
 from control.transition import vectoring
 from control.vef import VirtualExternalForce, v_by_model_dot
@@ -152,6 +152,7 @@ class Controller:
         self._rest_targets = self._joint_targets
         self._t = None
         self._p1yd_applied = 0.0
+        self.support_x_m = 0.0  # the support's displacement at standstill (standstill.support_feedback)
         self.tau_fore_aft_nm = 0.0
 
     @property
@@ -189,6 +190,8 @@ class Controller:
         mode = self.modes.update(wants_motion, v_ox, delta_r, support_requested, feet_down=self.support_blend > 0.02, fallen=fallen)
         if mode == FALLEN:
             return self._fallen_step(roll, roll_rate, yaw_rate, p1y, p1y_dot, v_ox, v_ry, v_by)
+        if mode not in (STANDSTILL, SUPPORT):
+            self.support_x_m = 0.0
         if mode == LOCOMOTION and prev_mode != LOCOMOTION:
             self.vef.reset(v_by)
             self.rear_steer_target_rad = delta_r
@@ -248,12 +251,20 @@ class Controller:
                 tau = self._transition(u, tau_demand, v_ox, omega_r, delta_r, dt_s)
             else:
                 # Standstill and support: Eq. (tau_drive), rear wheel held at +-pi/2, and the
-                # support brought to rest (standstill.support_velocity_feedback).
+                # support brought to rest where it stood (standstill.support_feedback).
                 self.rear_steer_target_rad = self.modes.standstill_goal(delta_r)
                 # A remote lean (P1yd) held at standstill needs the support to keep accelerating
                 # (u_ff = omega^2 P1yd): the support is brought to rest only when no lean is asked for.
                 hold = max(0.0, 1.0 - abs(p1yd) / c.balance.standstill_p1yd_free_m)
-                u += hold * standstill.support_velocity_feedback((g.l_f_m / g.l_m) * v_ry, c.balance.standstill_support_velocity_gain_per_s)
+                v_s = (g.l_f_m / g.l_m) * v_ry
+                lim_x = c.balance.standstill_support_position_max_m
+                self.support_x_m = max(-lim_x, min(lim_x, self.support_x_m + hold * v_s * dt_s))
+                u += hold * standstill.support_feedback(
+                    v_s, self.support_x_m, c.balance.standstill_support_velocity_gain_per_s,
+                    c.balance.standstill_support_position_gain_per_s2)
+                # Held still, the body settles at P1y = -e: the lean the locomotion governor will meet.
+                if hold == 1.0:
+                    env.observe_standstill_disturbance(-(g.omega_rps**2) * p1y, dt_s)
                 tau = standstill.standstill_drive_torque(u, delta_r, self.torque_per_accel)
             tau = max(-c.drive.tau_drive_max_nm, min(c.drive.tau_drive_max_nm, tau))
 

@@ -269,10 +269,15 @@ class Envelope:
         new = self.delta_f_rad + clip(-self.delta_f_rad, -step_max, step_max)
         self.delta_f_rate_rps = (new - self.delta_f_rad) / dt_s if dt_s > 0 else 0.0
         self.delta_f_rad = new
-        self.d_slow_mps2 = 0.0
         self.status = EnvelopeStatus(self.roll_budget_rad, 0.0, bool(limited), limited,
                                      -math.asin(clip(p1yd / self.l_eq, -1.0, 1.0)), 0.0)
         return new, p1yd
+
+    def observe_standstill_disturbance(self, d_mps2: float, dt_s: float) -> None:
+        """At standstill the body settles at P1y = -e, so d = -omega^2 P1y is the held lean: the
+        governor starts locomotion knowing it (it met the lean 1 s late before, at a crawl, where
+        the turn a lean asks for saturates the rear steer)."""
+        self.d_slow_mps2 += (d_mps2 - self.d_slow_mps2) * min(1.0, dt_s / self.disturbance_filter_s)
 
     def step(self, v_ox_mps: float, steer_norm: float, p1yd_m: float, v_byd_mps: float | None,
              d_ext_mps2: float, dt_s: float, rider_lean_input: bool = True) -> tuple[float, float, float | None]:

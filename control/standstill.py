@@ -69,16 +69,17 @@ def p1yd_feedforward(p1yd_m: float, omega_rps: float) -> float:
     return omega_rps**2 * p1yd_m
 
 
-def support_velocity_feedback(v_support_mps: float, gain_per_s: float) -> float:
-    """u_v = K_s V_s, m/s^2: our addition to Eq. (u_DCM) that brings the support to rest.
+def support_feedback(v_support_mps: float, x_support_m: float, k_v_per_s: float, k_x_per_s2: float) -> float:
+    """u_s = K_s V_s + K_i X_s, m/s^2: our addition to Eq. (u_DCM) that brings the support to rest where it stood.
 
-    Eq. (u_DCM) regulates P1y relative to the support but leaves the support's own
-    velocity V_s free (a pole at 0): after a stop the rear wheel kept rolling sideways at
-    delta_r = +-pi/2 and the robot spun about its front contact (0.24 rad/s, seen in
-    MuJoCo), which then spoiled the next start. With u = u_DCM + K_s V_s the closed loop
-    of Eq. (state_eq) plus V_s_dot = u keeps the DCM pole and moves the free pole into
-    the left half-plane (K_s = 0.5/s, omega = 3: poles -3, -1.5, -1; unstable from
-    K_s = omega on; tests/test_control_balance_laws.py). The sign is a balancing
-    robot's: to stop a support moving +y, it first lets the mass lean to -y.
+    Eq. (u_DCM) regulates P1y relative to the support but leaves the support's own velocity
+    V_s free (a pole at 0): after a stop the rear wheel kept rolling sideways at
+    delta_r = +-pi/2 and the robot spun about its front contact (0.24 rad/s in MuJoCo), which
+    spoiled the next start; and a rider leaning at standstill (a CoM shift e) made it spin up
+    for good. With the support's velocity V_s and its displacement X_s = integral of V_s fed
+    back, the body settles at P1y = -e (the whole CoM over the support) with the wheel at rest.
+    K_s = 0.7/s, K_i = 0.19/s^2 with the DCM pole at -3 and omega = 3: poles -3, -0.74 +- 0.39j,
+    -0.81 (tests/test_control_balance_laws.py). The signs are a balancing robot's: to stop a
+    support moving +y, it first lets the mass lean to -y.
     """
-    return gain_per_s * v_support_mps
+    return k_v_per_s * v_support_mps + k_x_per_s2 * x_support_m
