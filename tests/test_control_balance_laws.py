@@ -147,3 +147,24 @@ def test_p1y_settles_at_p1yd_with_feedforward_and_at_k_xi_ratio_without(feedforw
         p += v * dt
     expected = p1yd if feedforward else k_xi / (k_xi - OMEGA**2) * p1yd
     assert p == pytest.approx(expected, rel=1e-4)
+
+
+
+def test_standstill_support_feedback_keeps_the_dcm_pole_and_stabilises_the_support():
+    """Eq. (state_eq) + V_s_dot = u + X_s_dot = V_s under u = u_DCM + K_s V_s + K_i X_s (ours)."""
+    from control.config import BalanceConfig
+    from control.standstill import k_xi_for_dcm_pole
+
+    b = BalanceConfig()
+    w = 3.0
+    kx = k_xi_for_dcm_pole(w, b.standstill_dcm_pole)
+    row = np.array([kx, kx / w, b.standstill_support_velocity_gain_per_s, b.standstill_support_position_gain_per_s2])
+    a = np.zeros((4, 4))
+    a[0, 1] = 1.0
+    a[1] = np.array([w * w, 0.0, 0.0, 0.0]) - row  # P1y_dd = omega^2 P1y - u
+    a[2] = row  # V_s_dot = u
+    a[3, 2] = 1.0  # X_s_dot = V_s
+    ev = np.linalg.eigvals(a)
+    assert ev.real.max() < -0.7
+    assert np.min(np.abs(ev - b.standstill_dcm_pole)) < 1e-6
+    assert min(-e.real / abs(e) for e in ev) > 0.7  # well damped

@@ -305,9 +305,12 @@ def test_a_fall_shows_the_banner_and_its_reset_button_stands_the_robot_up(servic
     banner = page.locator("[data-testid=fallen-banner]")
     assert banner.is_hidden()
     time.sleep(1.0)
+    seq0 = last_event_seq(service)
     r = service.client.post("/api/sim/push", json={"force_n": [0, 2000, 0], "duration_s": 1.0})
     assert r.status_code == 200, r.text
     assert _wait(lambda: banner.is_visible(), 10)
+    # The fall went out on koraidon/events (the API server's event log is fed from it).
+    assert _wait(lambda: any(e["type"] == "fallen" for e in events_since(service, seq0)), 5)
     assert page.locator("[data-testid=mode]").inner_text() == "fallen"
     assert service.state()["tau_drive_nm"] == 0.0
     page.locator("[data-testid=fallen-reset]").click()

@@ -97,3 +97,17 @@ def test_a_hard_brake_from_any_speed_stops_upright_and_goes_again(v_mps, steer):
     s, peak, modes = ride([(1.0, raw(0.0)), (8.0, hold(v_mps)), (2.0, hold(v_mps, steer)), (5.0, raw(-1.0, steer)), (3.0, raw(0.5))])
     assert_upright(s, peak, modes)
     assert "standstill" in modes  # it did stop
+
+
+@pytest.mark.parametrize("lean_rad", [0.1, -0.2])
+def test_a_rider_leaning_at_standstill_settles_without_spinning(lean_rad):
+    """The CoM shifted by the lean: the body settles over the support and the rear wheel stops."""
+    s, peak, modes = ride([(1.0, raw(0.0)), (12.0, raw(0.0, lean=lean_rad))])
+    assert modes == {"standstill"} and s["outrigger_events"] == 0
+    assert abs(s["omega_r_rps"]) < 0.05 and abs(s["yaw_rate_rps"]) < 0.005
+
+
+def test_after_a_stop_the_rear_wheel_comes_to_rest_instead_of_spinning_the_robot():
+    s, peak, modes = ride([(8.0, hold(1.0, steer=0.7)), (4.0, raw(-1.0, steer=0.7)), (14.0, raw(0.0, steer=0.7))])
+    assert s["mode"] == "standstill"
+    assert abs(s["omega_r_rps"]) < 0.05 and abs(s["yaw_rate_rps"]) < 0.005
