@@ -129,6 +129,7 @@ class BalanceConfig:
     # (the sideways-rolling rear wheel) to rest where it stood; poles -3, -0.74 +- 0.39j, -0.81.
     standstill_support_velocity_gain_per_s: float = 0.7
     standstill_support_position_gain_per_s2: float = 0.19
+    standstill_support_integrate_below_mps: float = 0.3  # X_s integrates only while |V_s| is below this
     standstill_support_position_max_m: float = 1.5  # anti-windup of X_s (a full 0.3 rad lean needs ~1.2 m)
     standstill_p1yd_free_m: float = 0.005  # ... faded out as |P1yd| grows to this
     lambda1: float = -4.0  # locomotion poles lambda1, lambda2 (lambda3 = -omega)

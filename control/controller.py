@@ -258,7 +258,10 @@ class Controller:
                 hold = max(0.0, 1.0 - abs(p1yd) / c.balance.standstill_p1yd_free_m)
                 v_s = (g.l_f_m / g.l_m) * v_ry
                 lim_x = c.balance.standstill_support_position_max_m
-                self.support_x_m = max(-lim_x, min(lim_x, self.support_x_m + hold * v_s * dt_s))
+                if abs(v_s) < c.balance.standstill_support_integrate_below_mps:
+                    # Conditional integration (anti-windup): a shove that sends the support off fast
+                    # is not a lean to hold; integrating it dragged the robot back and made it swing.
+                    self.support_x_m = max(-lim_x, min(lim_x, self.support_x_m + hold * v_s * dt_s))
                 u += hold * standstill.support_feedback(
                     v_s, self.support_x_m, c.balance.standstill_support_velocity_gain_per_s,
                     c.balance.standstill_support_position_gain_per_s2)

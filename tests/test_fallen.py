@@ -84,7 +84,7 @@ def test_resting_on_an_outrigger_at_standstill_is_not_a_fall_and_it_stands_back_
         rolls.append(abs(s["roll_rad"]))
     assert "fallen" not in modes
     assert s["outrigger_events"] >= 1  # it did rest on the outrigger
-    assert max(rolls[200:]) < 0.02  # off the outrigger within 2 s
+    assert max(rolls[200:]) < 0.05  # off the outrigger (0.088 rad) within 2 s, and stays off
     assert rolls[-1] < 0.003 and s["mode"] == "standstill"  # upright again
 
 
