@@ -110,3 +110,23 @@ def test_the_view_says_twin_offline_and_recovers_by_itself():
             assert page.get_by_text("Twin offline").count() == 0
     finally:
         assert service.stop() < 5.0
+
+
+def test_the_view_says_fallen_after_a_capsize_and_standstill_after_the_reset():
+    service = Service(viewer=True)
+    try:
+        service.wait_online()
+        url = service.viewer_url()
+        with launch_chromium() as browser:
+            page = browser.new_page()
+            page.goto(url)
+            page.get_by_text("standstill").first.wait_for(timeout=30000)
+            r = service.client.post("/api/sim/push", json={"force_n": [0, 2000, 0], "duration_s": 1.0})
+            assert r.status_code == 200, r.text
+            page.get_by_text("FALLEN").first.wait_for(timeout=15000)
+            assert service.state()["mode"] == "fallen"
+            service.client.post("/api/sim/reset")
+            page.get_by_text("standstill").first.wait_for(timeout=15000)
+            assert page.get_by_text("FALLEN").count() == 0
+    finally:
+        assert service.stop() < 5.0
