@@ -44,7 +44,7 @@ def main(argv: list[str] | None = None) -> int:
     from server.bridge import ZenohBridge
 
     bridge = ZenohBridge(args.endpoint, args.prefix)
-    app = create_app(bridge, token)
+    app = create_app(bridge, token, host=args.host)
     print(f"api: http://{args.host}:{args.port}  (docs: /docs)", flush=True)
     try:
         uvicorn.run(app, host=args.host, port=args.port, log_level="warning", ws="websockets-sansio")

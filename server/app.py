@@ -15,6 +15,7 @@ from fastapi.staticfiles import StaticFiles
 from pydantic import BaseModel
 
 from server.bridge import ZenohBridge
+from server.guard import LoopbackGuard
 from twin.commands import PushCommand, RemoteCommand, ResetCommand, RiderCommand, SupportCommand, error_text
 from twin.limits import LEAN_RANGE_RAD, P1YD_RANGE_M, PUSH_DURATION_RANGE_S, PUSH_FORCE_MAX_N, UNIT_RANGE
 
@@ -47,7 +48,8 @@ class Limits(BaseModel):
     watchdog_s: float = 0.5
 
 
-def create_app(bridge: ZenohBridge, token: str | None = None) -> FastAPI:
+def create_app(bridge: ZenohBridge, token: str | None = None, host: str | None = None) -> FastAPI:
+    """The API. `host`: the address it is bound to, allowed as a Host header beside loopback (server/guard.py)."""
     app = FastAPI(
         title="Koraidon twin API",
         version="1",
@@ -55,6 +57,7 @@ def create_app(bridge: ZenohBridge, token: str | None = None) -> FastAPI:
         "handle: resend rider/remote commands at 2 Hz or more, or the twin's 0.5 s watchdog returns them to neutral.",
     )
     topics = bridge.topics
+    app.add_middleware(LoopbackGuard, configured_host=host)
 
     def check_token(request: Request) -> None:
         if token is None:
@@ -71,7 +74,9 @@ def create_app(bridge: ZenohBridge, token: str | None = None) -> FastAPI:
 
     @app.exception_handler(RequestValidationError)
     async def _validation(request: Request, exc: RequestValidationError):
-        return JSONResponse(status_code=422, content={"detail": error_text(exc), "errors": json.loads(json.dumps(exc.errors(), default=str))})
+        # The offending input is left out: a NaN or a 400-digit number cannot be re-encoded as JSON.
+        errors = [{"loc": [str(x) for x in e.get("loc", ())], "msg": str(e.get("msg")), "type": str(e.get("type"))} for e in exc.errors()]
+        return JSONResponse(status_code=422, content={"detail": error_text(exc), "errors": errors})
 
     @app.get("/api/health", response_model=Health, tags=["status"])
     def health() -> Health:

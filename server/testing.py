@@ -46,7 +46,8 @@ class Service:
         self.proc = subprocess.Popen(argv, cwd=REPO, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
                                      env=dict(os.environ, PYTHONUNBUFFERED="1"))
         threading.Thread(target=self._pump, daemon=True).start()
-        self.client = httpx.Client(base_url=self.base, timeout=5.0)
+        # Every POST carries Content-Type: application/json, body or not (server/guard.py).
+        self.client = httpx.Client(base_url=self.base, timeout=5.0, headers={"content-type": "application/json"})
 
     def _pump(self) -> None:
         for line in self.proc.stdout:

@@ -20,9 +20,13 @@ SCHEMA_VERSION = 1
 def _number(value):
     if isinstance(value, bool) or not isinstance(value, (int, float)):
         raise ValueError(f"must be a number, got {type(value).__name__}")
-    if not math.isfinite(value):
+    try:
+        v = float(value)  # a 400-digit integer overflows here
+    except OverflowError:
+        raise ValueError("must be a number of sensible size") from None
+    if not math.isfinite(v):
         raise ValueError("must be finite")
-    return float(value)
+    return v
 
 
 def Number(lo: float, hi: float, description: str):  # noqa: N802 - a type factory

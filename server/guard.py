@@ -1,0 +1,96 @@
+"""A loopback service opened in an ordinary browser: Host allow-list, same-origin writes, JSON only.
+
+Any web page the user visits can make the browser send requests to 127.0.0.1. As Jupyter
+and Chrome's DevTools endpoint do, this pure ASGI middleware refuses:
+
+- a Host that is not ours (DNS rebinding: `evil.example` resolving to 127.0.0.1): 421;
+- a state-changing request (POST, PUT, PATCH, DELETE) or a WebSocket whose Origin is not this
+  server's own (a cross-site form, fetch or WebSocket): 403; a request with no Origin at all
+  (curl, scripts, the tests) is allowed, since browsers always send one cross-site;
+- a state-changing request whose Content-Type is not application/json, bodies or not (a
+  "simple" cross-site request cannot set it without a CORS preflight, which we never grant): 415;
+- a body over MAX_BODY_BYTES: 413, before anything reads it.
+"""
+
+from __future__ import annotations
+
+import json
+from urllib.parse import urlsplit
+
+LOOPBACK_NAMES = ("127.0.0.1", "localhost", "::1")
+WRITE_METHODS = ("POST", "PUT", "PATCH", "DELETE")
+MAX_BODY_BYTES = 64 * 1024
+
+
+def host_name(host_header: str) -> str:
+    """'127.0.0.1:8000' -> '127.0.0.1'; '[::1]:8000' -> '::1'; lower case."""
+    h = host_header.strip().lower()
+    if h.startswith("["):
+        return h[1:h.find("]")] if "]" in h else h
+    return h.rsplit(":", 1)[0] if h.count(":") == 1 else h
+
+
+def allowed_hosts(configured_host: str | None) -> frozenset:
+    names = set(LOOPBACK_NAMES)
+    if configured_host and configured_host not in ("0.0.0.0", "::"):
+        names.add(configured_host.lower())
+    return frozenset(names)
+
+
+class LoopbackGuard:
+    def __init__(self, app, configured_host: str | None = None) -> None:
+        self.app = app
+        self.hosts = allowed_hosts(configured_host)
+
+    async def __call__(self, scope, receive, send):
+        if scope["type"] not in ("http", "websocket"):
+            return await self.app(scope, receive, send)
+        headers = {k.decode("latin-1").lower(): v.decode("latin-1") for k, v in scope.get("headers", [])}
+        host = headers.get("host", "")
+        websocket = scope["type"] == "websocket"
+        if host_name(host) not in self.hosts:
+            return await self._refuse(send, websocket, 421, f"host not allowed: {host!r} (this service answers to {sorted(self.hosts)})")
+        origin = headers.get("origin")
+        writes = websocket or scope.get("method", "GET") in WRITE_METHODS
+        if writes and origin is not None and not self._same_origin(origin, host):
+            return await self._refuse(send, websocket, 403, f"cross-origin request refused (Origin {origin!r})")
+        if not websocket and writes:
+            ctype = headers.get("content-type", "").split(";", 1)[0].strip().lower()
+            if ctype != "application/json":
+                return await self._refuse(send, False, 415, "send Content-Type: application/json (also for a body-less command)")
+            length = headers.get("content-length")
+            if length is not None and (not length.isdigit() or int(length) > MAX_BODY_BYTES):
+                return await self._refuse(send, False, 413, f"body too large: at most {MAX_BODY_BYTES} bytes")
+            receive = self._capped(receive, send)
+        return await self.app(scope, receive, send)
+
+    @staticmethod
+    def _same_origin(origin: str, host: str) -> bool:
+        parts = urlsplit(origin)
+        return parts.scheme in ("http", "https") and parts.netloc.lower() == host.strip().lower()
+
+    @staticmethod
+    def _capped(receive, send):
+        """Count a chunked body as it arrives; past the cap the app sees a disconnect."""
+        seen = {"n": 0}
+
+        async def wrapped():
+            msg = await receive()
+            if msg["type"] == "http.request":
+                seen["n"] += len(msg.get("body", b""))
+                if seen["n"] > MAX_BODY_BYTES:
+                    return {"type": "http.disconnect"}
+            return msg
+
+        return wrapped
+
+    @staticmethod
+    async def _refuse(send, websocket: bool, status: int, detail: str) -> None:
+        if websocket:
+            # Closing before accepting makes the server answer the handshake with 403.
+            await send({"type": "websocket.close", "code": 1008, "reason": detail[:120]})
+            return
+        body = json.dumps({"detail": detail}).encode()
+        await send({"type": "http.response.start", "status": status,
+                    "headers": [(b"content-type", b"application/json"), (b"content-length", str(len(body)).encode())]})
+        await send({"type": "http.response.body", "body": body})
