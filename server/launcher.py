@@ -1,7 +1,8 @@
 """One launcher for the whole service: the twin, the API server and the 3D view as child processes.
 
 Prints the URLs, restarts a child that dies (with a backoff, and an event on
-`<prefix>/events`), and on Ctrl-C or SIGTERM stops every child within 5 s.
+`<prefix>/events`), replaces a twin that hangs (no state for 2 s while not paused), and on
+Ctrl-C or SIGTERM stops every child within 5 s.
 """
 
 from __future__ import annotations
@@ -21,6 +22,21 @@ from twin.bus import BackgroundSession, Topics, encode, zenoh_config
 STOP_GRACE_S = 3.5  # SIGTERM, then SIGKILL: all children gone well within 5 s
 BACKOFF_S = (0.5, 1.0, 2.0, 4.0, 8.0)
 HEALTHY_AFTER_S = 10.0  # a child that ran this long starts its backoff over
+# A hung twin (SIGSTOP, a deadlock) keeps its Zenoh liveliness token alive; only the state
+# stream's silence tells. No state for this long (and not paused): kill it and start another.
+HUNG_AFTER_S = 2.0
+FIRST_STATE_GRACE_S = 30.0  # a fresh twin compiles its model before its first state
+
+
+def _die_with_parent() -> None:
+    """In the child, before exec: SIGKILL me when the launcher dies, even by SIGKILL (Linux prctl)."""
+    try:
+        import ctypes
+
+        pr_set_pdeathsig = 1
+        ctypes.CDLL("libc.so.6", use_errno=True).prctl(pr_set_pdeathsig, signal.SIGKILL)
+    except (OSError, AttributeError):
+        pass  # not Linux: Ctrl-C and SIGTERM still stop every child
 
 
 @dataclasses.dataclass
@@ -40,8 +56,31 @@ class Launcher:
         self.stop_event = threading.Event()
         self.topics = Topics(prefix)
         self.urls: dict[str, str] = {}
-        self._bg = BackgroundSession(zenoh_config(connect=[endpoint]))
         self._lock = threading.Lock()
+        self._last_state = None  # monotonic time of the last state seen on Zenoh
+        self._paused = False
+        self._state_sub = None
+        self._bg = BackgroundSession(zenoh_config(connect=[endpoint]), on_open=self._subscribe)
+
+    def _subscribe(self, session) -> None:
+        self._state_sub = session.declare_subscriber(self.topics.state, self._on_state)
+
+    def _on_state(self, sample) -> None:
+        # Zenoh's thread: note the time and the paused flag only.
+        self._last_state = time.monotonic()
+        try:
+            self._paused = bool(json.loads(bytes(sample.payload)).get("paused"))
+        except (ValueError, AttributeError):
+            pass
+
+    def _hung(self, child: Child, now: float) -> float | None:
+        """Seconds the running twin has been silent, if that counts as hung; else None."""
+        if child.name != "twin" or child.proc is None or child.proc.poll() is not None or self._paused:
+            return None
+        last = self._last_state
+        if last is None or last < child.started:  # nothing from this twin yet
+            return now - child.started if now - child.started > FIRST_STATE_GRACE_S else None
+        return now - last if now - last > HUNG_AFTER_S else None
 
     def event(self, kind: str, **fields) -> None:
         payload = {"schema": 1, "type": kind, "source": "launcher", "wall_time": time.time(), **fields}
@@ -63,7 +102,8 @@ class Launcher:
     def _start(self, child: Child) -> None:
         env = dict(os.environ, PYTHONUNBUFFERED="1")
         child.proc = subprocess.Popen(
-            child.argv, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, env=env, start_new_session=True
+            child.argv, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, env=env, start_new_session=True,
+            preexec_fn=_die_with_parent,
         )
         child.started = time.monotonic()
         threading.Thread(target=self._pump, args=(child, child.proc), daemon=True).start()
@@ -74,6 +114,14 @@ class Launcher:
         while not self.stop_event.wait(0.1):
             now = time.monotonic()
             for c in self.children:
+                silent = self._hung(c, now)
+                if silent is not None:
+                    self.event("child_hung", child=c.name, silent_s=round(silent, 2))
+                    try:
+                        os.killpg(c.proc.pid, signal.SIGKILL)  # a stopped process dies to SIGKILL too
+                    except ProcessLookupError:
+                        pass
+                    c.proc.wait()
                 if c.proc is not None and c.proc.poll() is not None:
                     code = c.proc.returncode
                     ran = now - c.started
@@ -111,6 +159,8 @@ class Launcher:
                     pass
                 p.wait()
         try:
+            if self._state_sub is not None:
+                self._state_sub.undeclare()
             self._bg.close()
         except Exception:
             pass

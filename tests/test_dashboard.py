@@ -317,3 +317,18 @@ def test_a_fall_shows_the_banner_and_its_reset_button_stands_the_robot_up(servic
     assert _wait(lambda: banner.is_hidden(), 10)
     assert _wait(lambda: service.state()["mode"] == "standstill" and service.state()["t"] > 2.0, 10)
     assert abs(service.state()["roll_rad"]) < 0.01
+
+
+def test_a_hung_twin_shows_the_stale_banner_until_its_replacement_streams(service, page):
+    import signal
+
+    banner = page.locator("[data-testid=stale-banner]")
+    assert _wait(lambda: banner.is_hidden(), 5)
+    hung = service.child(" -m twin")
+    hung.send_signal(signal.SIGSTOP)
+    t0 = time.monotonic()
+    assert _wait(lambda: banner.is_visible(), 3.0)
+    assert time.monotonic() - t0 < 2.0  # within 1 s of the last state, plus the page's 0.2 s check
+    assert "s old" in page.locator("#stale-age").inner_text()
+    # The launcher replaces the hung twin; the banner goes once the new one streams.
+    assert _wait(lambda: banner.is_hidden(), 40), service.logs()

@@ -245,6 +245,46 @@ def test_killing_the_twin_shows_offline_within_1s_and_it_recovers(service):
     assert _wait(lambda: _health(service) == "online", 30.0), service.logs()
 
 
+def test_a_sigstopped_twin_is_offline_within_1s_and_replaced_within_5s(service):
+    """A hung twin keeps its liveliness token; the launcher goes by the state stream's silence."""
+    import signal
+
+    hung = service.child(" -m twin")
+    seq0 = last_event_seq(service)
+    hung.send_signal(signal.SIGSTOP)
+    t0 = time.monotonic()
+    assert _wait(lambda: _health(service) == "offline", 1.5, 0.02)
+    assert time.monotonic() - t0 <= 1.0 + 0.1
+    assert _wait(lambda: not hung.is_running() or hung.status() == "zombie", 5.0, 0.05), "the hung twin is still there"
+    assert time.monotonic() - t0 <= 5.0
+    def new_twin():
+        try:
+            return service.child(" -m twin").pid != hung.pid
+        except AssertionError:  # between the kill and the restart (0.5 s backoff)
+            return False
+
+    assert _wait(new_twin, 5.0), service.logs()
+    assert _wait(lambda: _health(service) == "online", 30.0), service.logs()
+    kinds = [e["type"] for e in events_since(service, seq0)]
+    assert "child_hung" in kinds or "child_hung" in service.logs()
+
+
+def test_the_launchers_children_die_with_it_even_when_it_is_sigkilled():
+    import psutil
+
+    s = Service()
+    try:
+        s.wait_online()
+        kids = s.children()
+        assert len(kids) >= 2
+        s.proc.kill()  # SIGKILL: no handler runs
+        s.proc.wait(timeout=5)
+        gone, alive = psutil.wait_procs(kids, timeout=5)
+        assert not alive, [p.cmdline() for p in alive]
+    finally:
+        s.stop()
+
+
 def test_a_non_loopback_bind_needs_a_token():
     out = subprocess.run([sys.executable, "-m", "server.api", "--host", "0.0.0.0", "--port", str(free_port())],
                          cwd=REPO, capture_output=True, text=True, timeout=30, env={"PATH": "/usr/bin:/bin"})

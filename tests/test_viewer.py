@@ -130,3 +130,26 @@ def test_the_view_says_fallen_after_a_capsize_and_standstill_after_the_reset():
             assert page.get_by_text("FALLEN").count() == 0
     finally:
         assert service.stop() < 5.0
+
+
+def test_the_view_notices_a_hung_twin_as_stale_and_recovers_when_it_is_replaced():
+    """A SIGSTOPped twin keeps its liveliness token; the view goes by the state's age (its banner
+    says "State stale" for the second before the launcher replaces the twin; the log says so too)."""
+    import signal
+
+    service = Service(viewer=True)
+    try:
+        service.wait_online()
+        url = service.viewer_url()
+        with launch_chromium() as browser:
+            page = browser.new_page()
+            page.goto(url)
+            page.get_by_text("standstill").first.wait_for(timeout=30000)
+            service.child(" -m twin").send_signal(signal.SIGSTOP)
+            end = time.monotonic() + 5.0
+            while "viewer: state stale" not in service.logs() and time.monotonic() < end:
+                time.sleep(0.05)
+            assert "viewer: state stale" in service.logs()
+            page.get_by_text("standstill").first.wait_for(timeout=40000)  # the launcher's replacement
+    finally:
+        assert service.stop() < 5.0

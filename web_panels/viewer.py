@@ -22,6 +22,7 @@ import zenoh
 from twin.bus import DEFAULT_ENDPOINT, DEFAULT_PREFIX, BackgroundSession, Topics, encode, zenoh_config
 from web_panels.scene import RobotScene, phase_dials_svg
 
+STALE_S = 1.0  # no state for this long: the view says stale
 FRAME_HZ = 60.0
 DEFAULT_CAMERA_OFFSET = np.array([-2.3, -3.0, 1.3])  # behind-left of the robot, m
 PANEL_HZ = 10.0
@@ -73,6 +74,7 @@ class Viewer:
     def _on_state(self, sample) -> None:
         with self._lock:
             self._latest = sample.payload.to_bytes()
+            self._latest_at = time.monotonic()
 
     def _on_event(self, sample) -> None:
         try:
@@ -180,10 +182,15 @@ class Viewer:
                                 self.scene.remove()
                             self.scene = RobotScene(self.server, model, root=f"/robot{self._builds}")
             with self._lock:
-                raw = self._latest
+                raw, raw_at = self._latest, getattr(self, "_latest_at", None)
             online = self._alive and raw is not None
+            stale = online and raw_at is not None and t - raw_at > STALE_S
             if not online:
                 self.banner.content = "### Twin offline\nThe twin process is not running; this view reconnects by itself when it returns."
+            elif stale and not self.banner.content.startswith("### State stale"):
+                # A hung twin keeps its liveliness token: the state's age tells. (Set once, not per frame.)
+                print(f"viewer: state stale (no state for over {STALE_S:.0f} s)", flush=True)
+                self.banner.content = f"### State stale\nNo state for over {STALE_S:.0f} s: what you see is not live."
             fresh = raw is not last_raw
             if fresh:  # parse a message once, not once per frame
                 last_raw = raw
@@ -199,7 +206,7 @@ class Viewer:
                 if t >= next_trail:
                     self.scene.add_trail_point(state)
                     next_trail = t + 0.2
-            if state is not None and t >= next_panel:
+            if state is not None and t >= next_panel and not stale:
                 self._panel(state, online)
                 next_panel = t + 1.0 / PANEL_HZ
             if t - fps_t0 >= 1.0:

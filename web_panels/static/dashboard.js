@@ -309,6 +309,15 @@ function crossSite(url) {
   return u.toString();
 }
 
+// Stale: no state over the WebSocket for more than STALE_S (a hung twin, a dead link).
+const STALE_S = 1.0;
+setInterval(() => {
+  const age = ui.lastMessage ? (performance.now() - ui.lastMessage) / 1000 : null;
+  const stale = age !== null && age > STALE_S;
+  $("stale-banner").hidden = !stale;
+  if (stale) $("stale-age").textContent = `the last state is ${age.toFixed(1)} s old`;
+}, 200);
+
 async function health() {
   try {
     const h = await (await fetch("/api/health")).json();
