@@ -208,6 +208,23 @@ def test_watchdog_brakes_when_the_throttle_stream_stops(service):
     assert service.state()["outrigger_events"] == 0
 
 
+def test_the_remote_watchdog_returns_the_riderless_robot_to_neutral_when_the_stream_stops(service):
+    service.client.post("/api/sim/reset", json={"rider": False})
+    assert _wait(lambda: not service.state()["rider"]["present"] and service.state()["t"] < 1.0, 10.0)
+    seq = last_event_seq(service)
+    service.stream("/api/remote", {"p1yd_m": 0.0, "throttle": 0.6, "steer": 0.2, "enabled": True}, seconds=4.0)
+    assert service.state()["v_ox_mps"] > 0.5 and service.state()["remote"]["throttle"] == 0.6
+    time.sleep(1.0)  # the remote "went out of range"
+    dog = [e for e in events_since(service, seq) if e["type"] == "watchdog"]
+    assert dog and dog[0]["source"] == "remote"
+    s = service.state()
+    assert s["remote"]["throttle"] == 0.0 and s["remote"]["steer"] == 0.0 and s["remote"]["p1yd_m"] == 0.0
+    assert _wait(lambda: service.state()["v_ox_mps"] < 0.2, 15.0)
+    assert service.state()["outrigger_events"] == 0
+    service.client.post("/api/sim/reset", json={"rider": True})
+    assert _wait(lambda: service.state()["rider"]["present"], 10.0)
+
+
 def test_killing_the_api_leaves_the_twin_running_and_the_launcher_restores_it(service):
     topics = Topics(service.prefix)
     session = zenoh.open(zenoh_config(connect=[service.endpoint]))
