@@ -228,12 +228,7 @@ class Controller:
                 if c.fore_aft.enabled and self.cpg.gait != "stop"
                 else 0.0
             )
-            v_limit = self.v_limit_mps
-            if c.envelope.enabled:
-                v_limit = env.speed_allowance_mps(self.v_limit_mps)
-                if v_limit < self.v_limit_mps - 1e-6 and v_ox > v_limit:
-                    env.status.limited = env.status.limited + ("speed",)
-                    env.status.limiting = True
+            v_limit = env.speed_limit_mps(self.v_limit_mps, v_ox) if c.envelope.enabled else self.v_limit_mps
             tau = inputs.speed_limited(tau_demand + self.tau_fore_aft_nm, v_ox, v_limit, c.drive)
         else:
             self.tau_fore_aft_nm = 0.0

@@ -251,6 +251,14 @@ class Envelope:
             return self.min_speed_mps
         return clip(self.l_f * w - a / (c_max - k_ry), self.min_speed_mps, v_max_mps)
 
+    def speed_limit_mps(self, v_max_mps: float, v_ox_mps: float) -> float:
+        """speed_allowance_mps, and "speed" in this tick's status while it holds the robot back."""
+        v_limit = self.speed_allowance_mps(v_max_mps)
+        if v_limit < v_max_mps - 1e-6 and v_ox_mps > v_limit:
+            self.status.limited = self.status.limited + ("speed",)
+            self.status.limiting = True
+        return v_limit
+
     def steer_allowance_rad(self, v_ox_mps: float) -> float:
         """|delta_f| that alone brings the predicted roll to the budget at this speed (<= the wheel's range)."""
         v = clip(v_ox_mps, 0.0, 0.9 * self.l_f * self.omega)

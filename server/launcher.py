@@ -26,6 +26,7 @@ HEALTHY_AFTER_S = 10.0  # a child that ran this long starts its backoff over
 # stream's silence tells. No state for this long (and not paused): kill it and start another.
 HUNG_AFTER_S = 2.0
 FIRST_STATE_GRACE_S = 30.0  # a fresh twin compiles its model before its first state
+PAUSED_MARK = encode({"paused": True})[1:-1]  # b'"paused":true' as the twin's encoder writes it
 
 
 def _die_with_parent() -> None:
@@ -66,12 +67,9 @@ class Launcher:
         self._state_sub = session.declare_subscriber(self.topics.state, self._on_state)
 
     def _on_state(self, sample) -> None:
-        # Zenoh's thread: note the time and the paused flag only.
+        # Zenoh's thread, 100 Hz: note the time and the paused flag, without parsing the state.
         self._last_state = time.monotonic()
-        try:
-            self._paused = bool(json.loads(bytes(sample.payload)).get("paused"))
-        except (ValueError, AttributeError):
-            pass
+        self._paused = PAUSED_MARK in sample.payload.to_bytes()
 
     def _hung(self, child: Child, now: float) -> float | None:
         """Seconds the running twin has been silent, if that counts as hung; else None."""

@@ -14,3 +14,17 @@ ARTIFACTS = REPO / "test-artifacts"
 def artifacts_dir() -> Path:
     ARTIFACTS.mkdir(exist_ok=True)
     return ARTIFACTS
+
+
+@pytest.fixture(scope="module")
+def service():
+    """The whole service (launcher, twin, API; no 3D view), online, stopped within 5 s after the module."""
+    from server.testing import Service
+
+    s = Service()
+    try:
+        s.wait_online()
+        yield s
+    finally:
+        took = s.stop()
+        assert took < 5.0, f"launcher took {took:.1f} s to stop:\n{s.logs()}"

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 import subprocess
+from pathlib import Path
 import sys
 
 import pytest
@@ -101,13 +102,30 @@ def test_bad_campaign_arguments_are_refused(args, tmp_path):
     assert out.returncode == 2 and out.stderr
 
 
-def test_the_same_campaign_runs_on_a_local_ray_instance(tmp_path):
+RAY_IN_A_LOOPBACK_NAMESPACE = """
+set -e
+ip link set lo up
+{ray} start --head --node-ip-address=127.0.0.1 --port=6379 --include-dashboard=false --num-cpus=2 --disable-usage-stats >/dev/null
+trap '{ray} stop >/dev/null 2>&1' EXIT
+{py} -m twin.campaign.cli run --profiles cautious,riderless --rides 2 --seconds 4 --ray 127.0.0.1:6379 --out {out} --quiet
+"""
+
+
+def test_the_same_campaign_runs_on_a_ray_cluster(tmp_path):
+    """A real Ray head and the campaign as its driver, in a network namespace whose only interface
+    is loopback: Ray listens on all interfaces, and there that is 127.0.0.1 alone."""
+    import shutil
+
     import ray  # noqa: F401  (the cluster extra: make test installs it)
 
-    summary = run_campaign(["cautious", "riderless"], rides=2, seconds=4.0, out=tmp_path, ray_address="local",
-                           progress=False, report=False)
-    local = run_campaign(["cautious", "riderless"], rides=2, seconds=4.0, workers=1, out=tmp_path / "local",
+    ray_cli = Path(sys.executable).with_name("ray")
+    script = RAY_IN_A_LOOPBACK_NAMESPACE.format(ray=ray_cli, py=sys.executable, out=tmp_path / "ray")
+    assert shutil.which("unshare"), "the Ray test needs util-linux unshare (a private network namespace)"
+    out = subprocess.run(["unshare", "--net", "sh", "-c", script], capture_output=True, text=True, timeout=300)
+    assert out.returncode == 0, out.stdout + out.stderr
+    summary = json.loads((tmp_path / "ray" / "summary.json").read_text())
+    run_campaign(["cautious", "riderless"], rides=2, seconds=4.0, workers=1, out=tmp_path / "local",
                          progress=False, report=False)
-    assert summary["ray"] == "local" and summary["profiles"]["cautious"]["rides"] == 2
+    assert summary["ray"] == "127.0.0.1:6379" and summary["profiles"]["cautious"]["rides"] == 2
     rides = lambda d: sorted(json.loads(x)["peak_roll_rad"] for x in (d / "rides.jsonl").read_text().splitlines())  # noqa: E731
-    assert rides(tmp_path) == rides(tmp_path / "local")  # the same rides, wherever they ran
+    assert rides(tmp_path / "ray") == rides(tmp_path / "local")  # the same rides, wherever they ran

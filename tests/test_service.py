@@ -19,17 +19,6 @@ from twin.bus import Topics, zenoh_config
 from twin.state import STATE_SCHEMA_VERSION
 
 
-@pytest.fixture(scope="module")
-def service():
-    s = Service()
-    try:
-        s.wait_online()
-        yield s
-    finally:
-        took = s.stop()
-        assert took < 5.0, f"launcher took {took:.1f} s to stop:\n{s.logs()}"
-
-
 def _wait(pred, timeout_s: float, step_s: float = 0.05):
     deadline = time.monotonic() + timeout_s
     while time.monotonic() < deadline:

@@ -94,7 +94,9 @@ def test_the_view_renders_the_robot_in_headless_chromium(artifacts_dir):
         assert service.stop() < 5.0
 
 
-def test_the_view_says_twin_offline_and_recovers_by_itself():
+@pytest.fixture
+def view():
+    """A fresh service with the 3D view open in Chromium, showing the standing robot."""
     service = Service(viewer=True)
     try:
         service.wait_online()
@@ -103,53 +105,40 @@ def test_the_view_says_twin_offline_and_recovers_by_itself():
             page = browser.new_page()
             page.goto(url)
             page.get_by_text("standstill").first.wait_for(timeout=30000)
-            service.child(" -m twin").kill()
-            page.get_by_text("Twin offline").first.wait_for(timeout=10000)
-            # The launcher restarts the twin; the view comes back without a reload.
-            page.get_by_text("standstill").first.wait_for(timeout=40000)
-            assert page.get_by_text("Twin offline").count() == 0
+            yield service, page
     finally:
         assert service.stop() < 5.0
 
 
-def test_the_view_says_fallen_after_a_capsize_and_standstill_after_the_reset():
-    service = Service(viewer=True)
-    try:
-        service.wait_online()
-        url = service.viewer_url()
-        with launch_chromium() as browser:
-            page = browser.new_page()
-            page.goto(url)
-            page.get_by_text("standstill").first.wait_for(timeout=30000)
-            r = service.client.post("/api/sim/push", json={"force_n": [0, 2000, 0], "duration_s": 1.0})
-            assert r.status_code == 200, r.text
-            page.get_by_text("FALLEN").first.wait_for(timeout=15000)
-            assert service.state()["mode"] == "fallen"
-            service.client.post("/api/sim/reset")
-            page.get_by_text("standstill").first.wait_for(timeout=15000)
-            assert page.get_by_text("FALLEN").count() == 0
-    finally:
-        assert service.stop() < 5.0
+def test_the_view_says_twin_offline_and_recovers_by_itself(view):
+    service, page = view
+    service.child(" -m twin").kill()
+    page.get_by_text("Twin offline").first.wait_for(timeout=10000)
+    # The launcher restarts the twin; the view comes back without a reload.
+    page.get_by_text("standstill").first.wait_for(timeout=40000)
+    assert page.get_by_text("Twin offline").count() == 0
 
 
-def test_the_view_notices_a_hung_twin_as_stale_and_recovers_when_it_is_replaced():
+def test_the_view_says_fallen_after_a_capsize_and_standstill_after_the_reset(view):
+    service, page = view
+    r = service.client.post("/api/sim/push", json={"force_n": [0, 2000, 0], "duration_s": 1.0})
+    assert r.status_code == 200, r.text
+    page.get_by_text("FALLEN").first.wait_for(timeout=15000)
+    assert service.state()["mode"] == "fallen"
+    service.client.post("/api/sim/reset")
+    page.get_by_text("standstill").first.wait_for(timeout=15000)
+    assert page.get_by_text("FALLEN").count() == 0
+
+
+def test_the_view_notices_a_hung_twin_as_stale_and_recovers_when_it_is_replaced(view):
     """A SIGSTOPped twin keeps its liveliness token; the view goes by the state's age (its banner
     says "State stale" for the second before the launcher replaces the twin; the log says so too)."""
     import signal
 
-    service = Service(viewer=True)
-    try:
-        service.wait_online()
-        url = service.viewer_url()
-        with launch_chromium() as browser:
-            page = browser.new_page()
-            page.goto(url)
-            page.get_by_text("standstill").first.wait_for(timeout=30000)
-            service.child(" -m twin").send_signal(signal.SIGSTOP)
-            end = time.monotonic() + 5.0
-            while "viewer: state stale" not in service.logs() and time.monotonic() < end:
-                time.sleep(0.05)
-            assert "viewer: state stale" in service.logs()
-            page.get_by_text("standstill").first.wait_for(timeout=40000)  # the launcher's replacement
-    finally:
-        assert service.stop() < 5.0
+    service, page = view
+    service.child(" -m twin").send_signal(signal.SIGSTOP)
+    end = time.monotonic() + 5.0
+    while "viewer: state stale" not in service.logs() and time.monotonic() < end:
+        time.sleep(0.05)
+    assert "viewer: state stale" in service.logs()
+    page.get_by_text("standstill").first.wait_for(timeout=40000)  # the launcher's replacement

@@ -12,18 +12,6 @@ import pytest
 import websockets
 from websockets.exceptions import InvalidStatus
 
-from server.testing import Service
-
-
-@pytest.fixture(scope="module")
-def service():
-    s = Service()
-    try:
-        s.wait_online()
-        yield s
-    finally:
-        assert s.stop() < 5.0
-
 
 def raw(service, method, path, headers=None, content=None):
     """A request with exactly these headers (no client defaults)."""

@@ -39,7 +39,7 @@ def main(argv=None) -> int:
     run.add_argument("--out", default="campaign", help="output directory")
     run.add_argument("--seed", type=int, default=0, help="campaign seed (each ride's seed derives from it)")
     run.add_argument("--no-vary", action="store_true", help="nominal plant (no rider-mass, CoG, bias, noise variations)")
-    run.add_argument("--ray", default=None, metavar="auto|ADDRESS|local", help="run the rides on a Ray cluster")
+    run.add_argument("--ray", default=None, metavar="auto|ADDRESS", help="run the rides on a running Ray cluster")
     run.add_argument("--quiet", action="store_true", help="no progress bar")
     rep = sub.add_parser("replay", help="re-simulate an input trace exactly and print its final state")
     rep.add_argument("trace")

@@ -11,11 +11,11 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
 from twin.campaign.ride import FALL_ROLL_RAD  # noqa: E402
-
-OUTRIGGER_RAD = 0.088  # for the reference lines only (the model's own value: twin.model.table1)
+from twin.twin import nominal_geometry  # noqa: E402
 
 
 def write_report(records: list, summary: dict, path: Path, worst: int = 6) -> Path:
+    outrigger_rad = nominal_geometry(True, 70.0).outrigger_rad  # Table I, for the reference lines
     names = list(summary["profiles"])
     fig = plt.figure(figsize=(13, 8.5), constrained_layout=True)
     grid = fig.add_gridspec(2, 2)
@@ -24,8 +24,8 @@ def write_report(records: list, summary: dict, path: Path, worst: int = 6) -> Pa
     for name in names:
         peaks = [min(r["peak_roll_rad"], bins[-1]) for r in records if r["profile"] == name]
         ax_h.hist(peaks, bins=bins, histtype="step", linewidth=1.6, label=f"{name} ({len(peaks)})")
-    ax_h.axvline(OUTRIGGER_RAD, color="k", linestyle="--", linewidth=1)
-    ax_h.text(OUTRIGGER_RAD, ax_h.get_ylim()[1] * 0.95, " outriggers", va="top")
+    ax_h.axvline(outrigger_rad, color="k", linestyle="--", linewidth=1)
+    ax_h.text(outrigger_rad, ax_h.get_ylim()[1] * 0.95, " outriggers", va="top")
     ax_h.axvline(FALL_ROLL_RAD, color="r", linestyle=":", linewidth=1)
     ax_h.text(FALL_ROLL_RAD, ax_h.get_ylim()[1] * 0.80, " fallen", va="top", color="r")
     ax_h.set_xlabel("peak |φ_b| of a ride, rad")
@@ -52,7 +52,7 @@ def write_report(records: list, summary: dict, path: Path, worst: int = 6) -> Pa
         ax_t.plot(np.arange(1, len(y) + 1) * 0.1, y, linewidth=1,
                   label=f"{r['profile']} #{r['index']} seed {r['seed']} (peak {r['peak_roll_rad']:.3f} rad)")
     for s in (1, -1):
-        ax_t.axhline(s * OUTRIGGER_RAD, color="k", linestyle="--", linewidth=0.8)
+        ax_t.axhline(s * outrigger_rad, color="k", linestyle="--", linewidth=0.8)
     ax_t.set_xlabel("t, s")
     ax_t.set_ylabel("φ_b, rad")
     ax_t.set_title(f"The {worst} rides with the largest peak roll")

@@ -6,11 +6,13 @@ import dataclasses
 
 import numpy as np
 
+from control.config import ModeConfig
+
 from twin.campaign.profiles import make_profile
 from twin.campaign.trace import TICK_S, InputTrace, Plant, apply
 from twin.sensors import SensorConfig
 
-FALL_ROLL_RAD = 0.25  # the controller's fallen threshold (control.config.ModeConfig.fallen_roll_rad)
+FALL_ROLL_RAD = ModeConfig().fallen_roll_rad  # a ride that rolls this far (truth) has fallen
 
 
 def vary_plant(profile_name: str, rider: bool, seed: int) -> Plant:

@@ -3,8 +3,8 @@
     from twin.campaign import run_campaign
     summary = run_campaign(["cautious", "newcomer"], rides=200, seconds=60, workers=None, out="campaign")
 
-Rides run in worker processes (all cores by default; multiprocessing) or on a
-Ray cluster (`ray_address="auto"` or an address; the optional `cluster` extra).
+Rides run in worker processes (all cores by default; multiprocessing, no sockets) or
+on a running Ray cluster (`ray_address="auto"` or an address; the optional `cluster` extra).
 """
 
 from __future__ import annotations
@@ -66,11 +66,9 @@ def _run_ray(jobs: list, address: str, progress: bool):
         raise RuntimeError("Ray is not installed: pip install -e '.[cluster]'") from None
     started_here = not ray.is_initialized()
     if started_here:
-        # "local": start a one-machine Ray instance here (tests); else "auto" or a cluster address.
-        # (Ray 2.61 listens on all interfaces whatever node IP it is given: README, "Ray".)
-        local = address == "local"
-        ray.init(address=None if local else address, include_dashboard=False, log_to_driver=False,
-                 configure_logging=False, **({"_node_ip_address": "127.0.0.1"} if local else {}))
+        # Connect only ("auto" or an address): we never start a Ray instance ourselves, because
+        # Ray 2.61 listens on all interfaces whatever node address it is given.
+        ray.init(address=address, include_dashboard=False, log_to_driver=False, configure_logging=False)
     try:
         remote = ray.remote(_ride_job)
         pending = [remote.remote(job) for job in jobs]
