@@ -19,7 +19,7 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--prefix", default=DEFAULT_PREFIX)
     p.add_argument("--speed", type=float, default=1.0, help="simulated seconds per wall second")
     p.add_argument("--riderless", action="store_true")
-    p.add_argument("--token", default=None, help="required when --host is not loopback (or $KORAIDON_TOKEN)")
+    p.add_argument("--token", default=None, help="required when --host is not loopback; prefer $KORAIDON_TOKEN (a command line is visible to every local user)")
     p.add_argument("--no-viewer", action="store_true", help="do not start the 3D view")
     args = p.parse_args(argv)
     from server.api import resolve_token
@@ -29,7 +29,7 @@ def main(argv: list[str] | None = None) -> int:
     check_loopback_endpoint(args.endpoint)
     from server.launcher import Launcher, build_children
 
-    launcher = Launcher(build_children(args), args.endpoint, args.prefix)
+    launcher = Launcher(build_children(args), args.endpoint, args.prefix, token=args.token)
     stop = lambda *_: launcher.stop_event.set()  # noqa: E731
     signal.signal(signal.SIGINT, stop)
     signal.signal(signal.SIGTERM, stop)

@@ -6,6 +6,7 @@ import asyncio
 import hmac
 import json
 from pathlib import Path
+from urllib.parse import urlsplit
 from typing import Literal, Optional
 
 from fastapi import Depends, FastAPI, HTTPException, Query, Request, WebSocket, WebSocketDisconnect
@@ -15,12 +16,30 @@ from fastapi.staticfiles import StaticFiles
 from pydantic import BaseModel
 
 from server.bridge import ZenohBridge
-from server.guard import LoopbackGuard
+from server.guard import LOOPBACK_NAMES, LoopbackGuard
 from twin.commands import PushCommand, RemoteCommand, ResetCommand, RiderCommand, SupportCommand, error_text
 from twin.limits import LEAN_RANGE_RAD, P1YD_RANGE_M, PUSH_DURATION_RANGE_S, PUSH_FORCE_MAX_N, UNIT_RANGE
 
+WS_SUBPROTOCOL = "koraidon"
+WS_TOKEN_PREFIX = "koraidon.token."
 STATIC_DIR = Path(__file__).resolve().parents[1] / "web_panels" / "static"
 WS_RATE_RANGE_HZ = (1.0, 100.0)
+
+
+def loopback_http_url(url: str | None) -> str | None:
+    """The viewer's URL (announced on Zenoh) only if it is http(s) on a loopback host, else None:
+    the dashboard embeds it, and a foreign URL there would frame any site in our page."""
+    if not url:
+        return None
+    try:
+        parts = urlsplit(url)
+        host = parts.hostname
+        parts.port  # noqa: B018 (raises on a malformed port)
+    except ValueError:
+        return None
+    if parts.scheme not in ("http", "https") or host not in LOOPBACK_NAMES or parts.username or parts.password:
+        return None
+    return url
 
 
 class Health(BaseModel):
@@ -60,11 +79,14 @@ def create_app(bridge: ZenohBridge, token: str | None = None, host: str | None =
     app.add_middleware(LoopbackGuard, configured_host=host)
 
     def check_token(request: Request) -> None:
+        """With a token set, every /api route needs it (Authorization: Bearer, or X-Koraidon-Token)."""
         if token is None:
             return
         got = request.headers.get("authorization", "").removeprefix("Bearer ").strip() or request.headers.get("x-koraidon-token", "")
         if not hmac.compare_digest(got.encode(), token.encode()):
             raise HTTPException(401, "missing or wrong token (Authorization: Bearer <token>)")
+
+    guarded = [Depends(check_token)]
 
     def require_online() -> dict:
         state = bridge.state()
@@ -78,7 +100,7 @@ def create_app(bridge: ZenohBridge, token: str | None = None, host: str | None =
         errors = [{"loc": [str(x) for x in e.get("loc", ())], "msg": str(e.get("msg")), "type": str(e.get("type"))} for e in exc.errors()]
         return JSONResponse(status_code=422, content={"detail": error_text(exc), "errors": errors})
 
-    @app.get("/api/health", response_model=Health, tags=["status"])
+    @app.get("/api/health", response_model=Health, tags=["status"], dependencies=guarded)
     def health() -> Health:
         """Online when the twin's liveliness token is up and its last state is under 1 s old."""
         state = bridge.state()
@@ -86,22 +108,22 @@ def create_app(bridge: ZenohBridge, token: str | None = None, host: str | None =
         return Health(
             twin="online" if online else "offline",
             state_age_s=bridge.state_age_s(),
-            viewer_url=bridge.viewer_url(),
+            viewer_url=loopback_http_url(bridge.viewer_url()),
             paused=state.get("paused") if state else None,
             rider_present=state["rider"]["present"] if state else None,
         )
 
-    @app.get("/api/state", tags=["status"])
+    @app.get("/api/state", tags=["status"], dependencies=guarded)
     def state() -> dict:
         """The latest state published on `koraidon/state` (fields: twin/README.md)."""
         return require_online()
 
-    @app.get("/api/limits", response_model=Limits, tags=["status"])
+    @app.get("/api/limits", response_model=Limits, tags=["status"], dependencies=guarded)
     def limits() -> Limits:
         """The accepted range of every command field."""
         return Limits()
 
-    @app.get("/api/events", tags=["status"])
+    @app.get("/api/events", tags=["status"], dependencies=guarded)
     def events(after_seq: int = Query(0, ge=0), limit: int = Query(100, ge=1, le=500)) -> list:
         """Recent events (mode / gait changes, outrigger contacts, rejected commands, watchdog)."""
         return bridge.recent_events(after_seq, limit)
@@ -110,7 +132,7 @@ def create_app(bridge: ZenohBridge, token: str | None = None, host: str | None =
         bridge.put(key, payload)
         return Accepted(topic=key, command=payload)
 
-    @app.post("/api/rider", response_model=Accepted, tags=["commands"], dependencies=[Depends(check_token)])
+    @app.post("/api/rider", response_model=Accepted, tags=["commands"], dependencies=guarded)
     def rider(cmd: RiderCommand) -> Accepted:
         """Rider lean (rad), throttle and steer ([-1, 1]). Resend at >= 2 Hz while held."""
         state = require_online()
@@ -118,7 +140,7 @@ def create_app(bridge: ZenohBridge, token: str | None = None, host: str | None =
             raise HTTPException(409, "the twin is riderless: use /api/remote, or reset with a rider")
         return _send(topics.cmd_rider, cmd.model_dump(exclude={"schema_"}))
 
-    @app.post("/api/remote", response_model=Accepted, tags=["commands"], dependencies=[Depends(check_token)])
+    @app.post("/api/remote", response_model=Accepted, tags=["commands"], dependencies=guarded)
     def remote(cmd: RemoteCommand) -> Accepted:
         """Wireless controller of the riderless robot: P1yd (m), throttle, steer, enabled."""
         state = require_online()
@@ -126,7 +148,7 @@ def create_app(bridge: ZenohBridge, token: str | None = None, host: str | None =
             raise HTTPException(409, "a rider is on the robot: the wireless controller drives the riderless robot only")
         return _send(topics.cmd_remote, cmd.model_dump(exclude={"schema_"}))
 
-    @app.post("/api/sim/reset", response_model=Accepted, tags=["sim"], dependencies=[Depends(check_token)])
+    @app.post("/api/sim/reset", response_model=Accepted, tags=["sim"], dependencies=guarded)
     def reset(cmd: Optional[ResetCommand] = None) -> Accepted:
         """Back to standstill; `{"rider": false}` switches to the riderless robot (and true back)."""
         require_online()
@@ -135,17 +157,17 @@ def create_app(bridge: ZenohBridge, token: str | None = None, host: str | None =
             payload["rider"] = cmd.rider
         return _send(topics.cmd_sim, payload)
 
-    @app.post("/api/sim/pause", response_model=Accepted, tags=["sim"], dependencies=[Depends(check_token)])
+    @app.post("/api/sim/pause", response_model=Accepted, tags=["sim"], dependencies=guarded)
     def pause() -> Accepted:
         require_online()
         return _send(topics.cmd_sim, {"action": "pause"})
 
-    @app.post("/api/sim/resume", response_model=Accepted, tags=["sim"], dependencies=[Depends(check_token)])
+    @app.post("/api/sim/resume", response_model=Accepted, tags=["sim"], dependencies=guarded)
     def resume() -> Accepted:
         require_online()
         return _send(topics.cmd_sim, {"action": "resume"})
 
-    @app.post("/api/sim/push", response_model=Accepted, tags=["sim"], dependencies=[Depends(check_token)])
+    @app.post("/api/sim/push", response_model=Accepted, tags=["sim"], dependencies=guarded)
     def push(cmd: PushCommand) -> Accepted:
         """A force on the trunk (N, world frame) for duration_s; each component and the norm at most 2000 N."""
         require_online()
@@ -153,7 +175,7 @@ def create_app(bridge: ZenohBridge, token: str | None = None, host: str | None =
             raise HTTPException(422, f"force_n: the norm must be at most {PUSH_FORCE_MAX_N} N")
         return _send(topics.cmd_sim, {"action": "push", "force_n": cmd.force_n, "duration_s": cmd.duration_s})
 
-    @app.post("/api/sim/support", response_model=Accepted, tags=["sim"], dependencies=[Depends(check_token)])
+    @app.post("/api/sim/support", response_model=Accepted, tags=["sim"], dependencies=guarded)
     def support(cmd: SupportCommand) -> Accepted:
         """Support posture (limbs to the ground) for mounting and dismounting, at standstill."""
         require_online()
@@ -161,10 +183,23 @@ def create_app(bridge: ZenohBridge, token: str | None = None, host: str | None =
 
     @app.websocket("/ws/state")
     async def ws_state(ws: WebSocket, rate_hz: float = 30.0, token_q: Optional[str] = Query(None, alias="token")):
-        """Streams the latest state at rate_hz (1-100, default 30). Send {"rate_hz": x} to change it."""
+        """Streams the latest state at rate_hz (1-100, default 30). Send {"rate_hz": x} to change it.
+
+        With a token set: a browser offers it as the subprotocol `koraidon.token.<hex of the token>`
+        beside `koraidon` (a WebSocket cannot carry an Authorization header, and a URL ends up in
+        logs and history); scripts may use ?token=.
+        """
+        offered = [p.strip() for p in ws.headers.get("sec-websocket-protocol", "").split(",") if p.strip()]
+        got = token_q or ""
+        for p in offered:
+            if p.startswith(WS_TOKEN_PREFIX):
+                try:
+                    got = bytes.fromhex(p[len(WS_TOKEN_PREFIX):]).decode()
+                except ValueError:
+                    got = ""
         # Accept first, then close with a reason, so that a browser can tell the user why.
-        await ws.accept()
-        if token is not None and not (token_q and hmac.compare_digest(token_q.encode(), token.encode())):
+        await ws.accept(subprotocol=WS_SUBPROTOCOL if WS_SUBPROTOCOL in offered else None)
+        if token is not None and not (got and hmac.compare_digest(got.encode(), token.encode())):
             await ws.close(code=1008, reason="missing or wrong token")
             return
         if not (WS_RATE_RANGE_HZ[0] <= rate_hz <= WS_RATE_RANGE_HZ[1]):
@@ -208,7 +243,7 @@ def create_app(bridge: ZenohBridge, token: str | None = None, host: str | None =
 
         @app.get("/", include_in_schema=False)
         def index(request: Request):
-            query = request.url.query  # keep e.g. ?view=0 or ?token=...
+            query = request.url.query  # keep e.g. ?view=0 (a ?token= is taken and removed by the page)
             return RedirectResponse("/static/index.html" + (f"?{query}" if query else ""))
 
     return app

@@ -17,6 +17,7 @@ import sys
 import threading
 import time
 
+from server.api import TOKEN_ENV
 from twin.bus import BackgroundSession, Topics, encode, zenoh_config
 
 STOP_GRACE_S = 3.5  # SIGTERM, then SIGKILL: all children gone well within 5 s
@@ -52,8 +53,9 @@ class Child:
 
 
 class Launcher:
-    def __init__(self, children: list[Child], endpoint: str, prefix: str) -> None:
+    def __init__(self, children: list[Child], endpoint: str, prefix: str, token: str | None = None) -> None:
         self.children = children
+        self.token = token  # handed to the children in their environment, never on a command line
         self.stop_event = threading.Event()
         self.topics = Topics(prefix)
         self.urls: dict[str, str] = {}
@@ -99,6 +101,8 @@ class Launcher:
 
     def _start(self, child: Child) -> None:
         env = dict(os.environ, PYTHONUNBUFFERED="1")
+        if self.token:
+            env[TOKEN_ENV] = self.token
         child.proc = subprocess.Popen(
             child.argv, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, env=env, start_new_session=True,
             preexec_fn=_die_with_parent,
@@ -172,8 +176,6 @@ def build_children(args) -> list[Child]:
     if args.riderless:
         twin.append("--riderless")
     api = [py, "-m", "server.api", "--host", args.host, "--port", str(args.port), "--endpoint", args.endpoint, "--prefix", args.prefix]
-    if args.token:
-        api += ["--token", args.token]
     children = [Child("twin", twin), Child("api", api)]
     if not args.no_viewer and importlib.util.find_spec("web_panels.viewer") is not None:
         viewer = [py, "-m", "web_panels.viewer", "--host", args.viewer_host, "--port", str(args.viewer_port),

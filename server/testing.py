@@ -31,7 +31,8 @@ def free_port() -> int:
 class Service:
     """`python -m server` as a child process; logs kept for the failure message."""
 
-    def __init__(self, viewer: bool = False, extra: list[str] | None = None, prefix: str = "koraidon") -> None:
+    def __init__(self, viewer: bool = False, extra: list[str] | None = None, prefix: str = "koraidon",
+                 token: str | None = None) -> None:
         self.port = free_port()
         self.zenoh_port = free_port()
         self.viewer_port = free_port()
@@ -43,11 +44,18 @@ class Service:
         if not viewer:
             argv.append("--no-viewer")
         self.log: list[str] = []
-        self.proc = subprocess.Popen(argv, cwd=REPO, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
-                                     env=dict(os.environ, PYTHONUNBUFFERED="1"))
+        env = dict(os.environ, PYTHONUNBUFFERED="1")
+        env.pop("KORAIDON_TOKEN", None)
+        if token:  # as a user should pass it: in the environment, not on a command line
+            env["KORAIDON_TOKEN"] = token
+        self.token = token
+        self.proc = subprocess.Popen(argv, cwd=REPO, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, env=env)
         threading.Thread(target=self._pump, daemon=True).start()
         # Every POST carries Content-Type: application/json, body or not (server/guard.py).
-        self.client = httpx.Client(base_url=self.base, timeout=5.0, headers={"content-type": "application/json"})
+        headers = {"content-type": "application/json"}
+        if token:
+            headers["authorization"] = f"Bearer {token}"
+        self.client = httpx.Client(base_url=self.base, timeout=5.0, headers=headers)
 
     def _pump(self) -> None:
         for line in self.proc.stdout:

@@ -301,13 +301,15 @@ def test_a_non_loopback_bind_needs_a_token():
 
 
 def test_with_a_token_every_command_endpoint_and_the_websocket_check_it():
-    s = Service(extra=["--token", "s3cret"])
+    s = Service(extra=["--token", "s3cret"])  # the flag (tests/test_token.py: the environment)
+    s.client.headers["authorization"] = "Bearer s3cret"
     try:
         s.wait_online()
-        for path in ("/api/rider", "/api/remote", "/api/sim/reset", "/api/sim/pause", "/api/sim/resume", "/api/sim/push", "/api/sim/support"):
-            body = {} if path != "/api/sim/support" else {"enabled": False}
-            assert s.client.post(path, json=body).status_code == 401, path
-        ok = s.client.post("/api/rider", json={}, headers={"Authorization": "Bearer s3cret"})
+        with httpx.Client(base_url=s.base, timeout=5.0, headers={"content-type": "application/json"}) as bare:
+            for path in ("/api/rider", "/api/remote", "/api/sim/reset", "/api/sim/pause", "/api/sim/resume", "/api/sim/push", "/api/sim/support"):
+                body = {} if path != "/api/sim/support" else {"enabled": False}
+                assert bare.post(path, json=body).status_code == 401, path
+        ok = s.client.post("/api/rider", json={})
         assert ok.status_code == 200
 
         async def ws(url):

@@ -2,8 +2,9 @@
 
 Gets the geometry from `<prefix>/model`, poses it from `<prefix>/state` at up to
 60 Hz (one `atomic()` block per frame), shows gait phases and balance, and
-sends pause / resume / reset on `<prefix>/cmd/sim`. It imports nothing of the
-simulation, so the same view could face the real robot.
+only watches: pause, resume and reset are the dashboard's (viser has no Origin check or
+token, so any page could press a button here; issue 14). It binds to loopback only. It
+imports nothing of the simulation, so the same view could face the real robot.
 """
 
 from __future__ import annotations
@@ -21,6 +22,7 @@ import zenoh
 
 from twin.bus import DEFAULT_ENDPOINT, DEFAULT_PREFIX, BackgroundSession, Topics, encode, zenoh_config
 from web_panels.scene import RobotScene, phase_dials_svg
+from web_panels.view_guard import guarded_serve
 
 STALE_S = 1.0  # no state for this long: the view says stale
 FRAME_HZ = 60.0
@@ -32,7 +34,10 @@ OUTRIGGER_RAD = 0.088
 class Viewer:
     def __init__(self, host: str, port: int, endpoint: str, prefix: str) -> None:
         self.topics = Topics(prefix)
-        self.server = viser.ViserServer(host=host, port=port, label="Koraidon twin", verbose=False)
+        # viser starts its server on a thread of its own: keep our guard in place until it has bound.
+        with guarded_serve(host):
+            self.server = viser.ViserServer(host=host, port=port, label="Koraidon twin", verbose=False)
+            self.server.get_port()
         self.port = self.server.get_port()  # viser moves silently when the port is taken
         self.url = f"http://{host}:{self.port}/"
         self._lock = threading.Lock()
@@ -65,10 +70,6 @@ class Viewer:
     @property
     def session(self) -> zenoh.Session | None:
         return self._bg.session
-
-    def _send_sim(self, action: str) -> None:
-        if self.session is not None:
-            self.session.put(self.topics.cmd_sim, encode({"action": action}))
 
     # -- Zenoh callbacks (store only) ------------------------------------------------------
     def _on_state(self, sample) -> None:
@@ -107,21 +108,12 @@ class Viewer:
         with gui.add_folder("View and simulation"):
             self.follow = gui.add_checkbox("Follow the robot", initial_value=True, hint="Untick to orbit and zoom freely")
             reset_view = gui.add_button("Reset view")
-            pause = gui.add_button("Pause / resume")
-            reset = gui.add_button("Reset twin", color="red")
+            gui.add_markdown("Pause, resume and reset: in the dashboard.")
         self._paused = False
 
         @reset_view.on_click
         def _(event) -> None:
             self._reset_camera(event.client)
-
-        @pause.on_click
-        def _(_event) -> None:
-            self._send_sim("resume" if self._paused else "pause")
-
-        @reset.on_click
-        def _(_event) -> None:
-            self._send_sim("reset")
 
         @self.server.on_client_connect
         def _(client) -> None:
@@ -253,6 +245,12 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--endpoint", default=DEFAULT_ENDPOINT)
     p.add_argument("--prefix", default=DEFAULT_PREFIX)
     args = p.parse_args(argv)
+    from server.api import is_loopback
+
+    if not is_loopback(args.host):
+        # viser serves its page and WebSocket with no token and no Host or Origin check.
+        raise SystemExit(f"refusing to bind the 3D view to {args.host}: it has no authentication; "
+                         "it binds to loopback only (reach it from elsewhere through an SSH tunnel)")
     viewer = Viewer(args.host, args.port, args.endpoint, args.prefix)
     stop = lambda *_: viewer.stop_event.set()  # noqa: E731
     signal.signal(signal.SIGTERM, stop)

@@ -13,6 +13,29 @@ const $ = (id) => document.getElementById(id);
 // software WebGL in the same tab can starve the 20 Hz command stream.
 const EMBED_VIEW = new URLSearchParams(location.search).get("view") !== "0";
 
+// ---- the access token (a service started with --token / $KORAIDON_TOKEN) ---------------------
+// Taken once, from #token=... or ?token=... or the form, kept in sessionStorage (this tab only) and
+// removed from the address bar and the history entry at once.
+const TOKEN_KEY = "koraidon-token";
+(function takeToken() {
+  const url = new URL(location.href);
+  const fromHash = new URLSearchParams(url.hash.slice(1)).get("token");
+  const t = fromHash || url.searchParams.get("token");
+  if (!t) return;
+  sessionStorage.setItem(TOKEN_KEY, t);
+  url.searchParams.delete("token");
+  history.replaceState(null, "", url.pathname + url.search);
+})();
+const token = () => sessionStorage.getItem(TOKEN_KEY);
+const authHeaders = () => (token() ? { authorization: `Bearer ${token()}` } : {});
+function askForToken(why) {
+  const form = $("token-form");
+  if (!form.hidden) return;
+  form.hidden = false;
+  if (why) showError(why);
+  $("token-input").focus();
+}
+
 const ui = {
   latest: null, lastMessage: 0, online: false, riderPresent: true, paused: false, support: false,
   viewerUrl: null, riderWasActive: false, remoteWasEnabled: false,
@@ -40,7 +63,8 @@ function describe(status) {
 }
 async function post(path, body) {
   try {
-    const r = await fetch(path, { method: "POST", headers: { "content-type": "application/json" }, body: JSON.stringify(body ?? {}) });
+    const r = await fetch(path, { method: "POST", headers: { "content-type": "application/json", ...authHeaders() }, body: JSON.stringify(body ?? {}) });
+    if (r.status === 401) askForToken();
     if (!r.ok) {
       let detail = r.statusText;
       try { detail = (await r.json()).detail; } catch (_) { /* not JSON */ }
@@ -160,7 +184,8 @@ $("pad-zero").onclick = () => { remotePad.set(0, 0, false); $("rsteer").value = 
 
 // ---- the 20 Hz command stream (sent by a Web Worker, see sender.js) ------------------------
 const sender = new Worker("sender.js");
-sender.onmessage = (e) => { const er = e.data.error; if (er) showError(er.status ? `${describe(er.status)}: ${er.detail}` : `Network error on ${er.path}: ${er.detail}. Is the server running?`); };
+sender.postMessage({ token: token() });
+sender.onmessage = (e) => { const er = e.data.error; if (er && er.status === 401) askForToken(); if (er) showError(er.status ? `${describe(er.status)}: ${er.detail}` : `Network error on ${er.path}: ${er.detail}. Is the server running?`); };
 let lastTick = performance.now();
 setInterval(() => {
   const now = performance.now(), dt = (now - lastTick) / 1000;
@@ -293,12 +318,37 @@ function showState(s) {
 let ws = null;
 function connect() {
   const proto = location.protocol === "https:" ? "wss" : "ws";
-  const token = new URLSearchParams(location.search).get("token");
-  ws = new WebSocket(`${proto}://${location.host}/ws/state?rate_hz=30${token ? `&token=${encodeURIComponent(token)}` : ""}`);
+  // The token rides in a subprotocol (a WebSocket cannot carry an Authorization header), hex-encoded.
+  const t = token();
+  const hex = t ? Array.from(new TextEncoder().encode(t), (b) => b.toString(16).padStart(2, "0")).join("") : "";
+  ws = new WebSocket(`${proto}://${location.host}/ws/state?rate_hz=30`, t ? ["koraidon", `koraidon.token.${hex}`] : []);
   ws.onmessage = (e) => { const m = JSON.parse(e.data); if (m.error) showError(`WebSocket: ${m.error}`); else showState(m); };
-  ws.onclose = (e) => { if (e.code === 1008) showError(`WebSocket refused: ${e.reason}`); setTimeout(connect, 1000); };
+  ws.onclose = (e) => {
+    if (e.code === 1008 && /token/.test(e.reason)) askForToken(`WebSocket refused: ${e.reason}`);
+    else if (e.code === 1008) showError(`WebSocket refused: ${e.reason}`);
+    setTimeout(connect, 1000);
+  };
 }
 connect();
+$("token-form").addEventListener("submit", (e) => {
+  e.preventDefault();
+  sessionStorage.setItem(TOKEN_KEY, $("token-input").value);
+  $("token-input").value = "";
+  $("token-form").hidden = true;
+  sender.postMessage({ token: token() });
+  if (ws) ws.close();  // reconnects with the token
+  health();
+});
+
+// The view is embedded only from an http(s) loopback URL: never a foreign page in ours.
+function loopbackHttp(url) {
+  if (!url) return null;
+  try {
+    const u = new URL(url);
+    const loop = ["127.0.0.1", "localhost", "[::1]"].includes(u.hostname);
+    return (u.protocol === "http:" || u.protocol === "https:") && loop && !u.username && !u.password ? u.toString() : null;
+  } catch (_) { return null; }
+}
 
 // Give the embedded view another site name for the same loopback address, so that the browser
 // renders it in a process of its own and its WebGL cannot stall this page's main thread.
@@ -320,21 +370,24 @@ setInterval(() => {
 
 async function health() {
   try {
-    const h = await (await fetch("/api/health")).json();
+    const r = await fetch("/api/health", { headers: authHeaders() });
+    if (r.status === 401) { askForToken(); ui.online = false; $("online").textContent = "token needed"; $("online").className = "badge off"; return; }
+    const h = await r.json();
     ui.online = h.twin === "online";
     const badge = $("online");
     badge.textContent = ui.online ? "twin online" : "twin offline";
     badge.className = `badge ${ui.online ? "on" : "off"}`;
     $("age").textContent = h.state_age_s == null ? "no state yet" : `state age ${(h.state_age_s * 1000).toFixed(0)} ms`;
-    if (h.viewer_url && h.viewer_url !== ui.viewerUrl) {
-      ui.viewerUrl = h.viewer_url;
-      $("viewer-link").href = h.viewer_url; $("viewer-link").hidden = false;
+    const vurl = loopbackHttp(h.viewer_url);  // the server checks it too (server/app.py)
+    if (vurl && vurl !== ui.viewerUrl) {
+      ui.viewerUrl = vurl;
+      $("viewer-link").href = vurl; $("viewer-link").hidden = false;
       if (EMBED_VIEW) {
-        $("viewer").src = crossSite(h.viewer_url); $("viewer").hidden = false; $("viewer-down").hidden = true;
+        $("viewer").src = crossSite(vurl); $("viewer").hidden = false; $("viewer-down").hidden = true;
       } else {
         $("viewer-why").textContent = "Not embedded on this page (?view=0): open it in its own tab.";
       }
-    } else if (!h.viewer_url) {
+    } else if (!vurl) {
       $("viewer-why").textContent = "The viewer process is not running (or still starting); the dashboard works without it.";
       if (ui.viewerUrl !== null) { ui.viewerUrl = null; $("viewer").hidden = true; $("viewer-down").hidden = false; $("viewer-link").hidden = true; }
     }

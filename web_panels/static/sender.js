@@ -6,12 +6,15 @@ const HZ = 20;
 let current = { rider: null, remote: null };   // {path, body} or null
 let once = [];                                // one-shot commands (the neutral command on release)
 const inflight = { rider: false, remote: false };
+let token = null;                             // the page hands it over (sessionStorage is not here)
 
 async function post(kind, path, body) {
   if (inflight[kind]) return;
   inflight[kind] = true;
   try {
-    const r = await fetch(path, { method: "POST", headers: { "content-type": "application/json" }, body: JSON.stringify(body) });
+    const headers = { "content-type": "application/json" };
+    if (token) headers.authorization = `Bearer ${token}`;
+    const r = await fetch(path, { method: "POST", headers, body: JSON.stringify(body) });
     if (!r.ok) {
       let detail = r.statusText;
       try { detail = (await r.json()).detail; } catch (_) { /* not JSON */ }
@@ -26,6 +29,7 @@ async function post(kind, path, body) {
 
 onmessage = (e) => {
   const m = e.data;
+  if ("token" in m) token = m.token;
   if (m.stream) current[m.kind] = m.stream;          // keep sending this
   if (m.stop) { current[m.kind] = null; if (m.final) once.push([m.kind, m.final]); }
 };
