@@ -80,8 +80,9 @@ class SimCommand(_Command):
 
     action: Literal["reset", "pause", "resume", "push", "support"]
     rider: Optional[StrictBool] = None  # reset
-    force_n: Optional[list] = None  # push
-    duration_s: Optional[float] = None  # push
+    # push: typed as PushCommand's fields (a lax float here once took "1" for 1 s); checked again there
+    force_n: Optional[list[Annotated[float, BeforeValidator(_number)]]] = None
+    duration_s: Optional[Annotated[float, BeforeValidator(_number)]] = None
     enabled: Optional[StrictBool] = None  # support
 
     def push(self) -> PushCommand:

@@ -43,7 +43,10 @@ def _check(name: str, value, lo: float, hi: float) -> float:
     """A finite real in [lo, hi], else ValueError naming the field."""
     if isinstance(value, bool) or not isinstance(value, (int, float, np.floating, np.integer)):
         raise ValueError(f"{name} must be a number, got {type(value).__name__}")
-    v = float(value)
+    try:
+        v = float(value)
+    except OverflowError:  # a 400-digit integer
+        raise ValueError(f"{name} must be a finite number in [{lo}, {hi}], got an integer of {len(str(value))} digits") from None
     if not math.isfinite(v):
         raise ValueError(f"{name} must be finite, got {v}")
     if not lo <= v <= hi:
