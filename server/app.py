@@ -7,17 +7,17 @@ import hmac
 import json
 from pathlib import Path
 from urllib.parse import urlsplit
-from typing import Literal, Optional
+from typing import Annotated, Literal, Optional
 
 from fastapi import Depends, FastAPI, HTTPException, Query, Request, WebSocket, WebSocketDisconnect
 from fastapi.exceptions import RequestValidationError
 from fastapi.responses import JSONResponse, RedirectResponse
 from fastapi.staticfiles import StaticFiles
-from pydantic import BaseModel
+from pydantic import BaseModel, Field
 
 from server.bridge import ZenohBridge
 from server.guard import LOOPBACK_NAMES, LoopbackGuard
-from twin.commands import PushCommand, RemoteCommand, ResetCommand, RiderCommand, SupportCommand, error_text
+from twin.commands import EmptyCommand, PushCommand, RemoteCommand, ResetCommand, RiderCommand, SupportCommand, error_text
 from twin.limits import LEAN_RANGE_RAD, P1YD_RANGE_M, PUSH_DURATION_RANGE_S, PUSH_FORCE_MAX_N, UNIT_RANGE
 
 WS_SUBPROTOCOL = "koraidon"
@@ -50,20 +50,57 @@ class Health(BaseModel):
     rider_present: Optional[bool] = None
 
 
+class ErrorBody(BaseModel):
+    """Every refusal: what went wrong, in words."""
+
+    detail: str
+
+
+class ValidationItem(BaseModel):
+    loc: list[str]
+    msg: str
+    type: str
+
+
+class ValidationFailed(BaseModel):
+    """422: `detail` names each bad field in one sentence; `errors` lists them (the input itself is left out)."""
+
+    detail: str
+    errors: list[ValidationItem]
+
+
+def _doc(status: int, text: str, model=ErrorBody) -> dict:
+    return {status: {"model": model, "description": text}}
+
+
+# What the guard (server/guard.py) and the routes answer besides 200, documented on every route.
+_GUARD = {**_doc(421, "the Host header is not this service's (DNS rebinding)"),
+          **_doc(401, "the service has a token and the request does not carry it")}
+_WRITE = {**_GUARD, **_doc(403, "a cross-origin request (a foreign Origin header)"),
+          **_doc(400, "the body is not UTF-8 text"), **_doc(413, "a body over 64 KiB"), **_doc(415, "Content-Type is not application/json (also for an empty {})"),
+          **_doc(422, "a field is missing, of the wrong type, not finite or out of range", ValidationFailed),
+          **_doc(503, "the twin is offline")}
+_COMMAND = {**_WRITE, **_doc(409, "not possible now (a rider command while riderless, or the remote with a rider)")}
+
+
 class Accepted(BaseModel):
     accepted: bool = True
     topic: str
     command: dict
 
 
+# [lo, hi] (a plain list: FastAPI's response schema of a tuple is an `items` array, not valid OpenAPI 3.1)
+Range = Annotated[list[float], Field(min_length=2, max_length=2, description="[lo, hi]")]
+
+
 class Limits(BaseModel):
-    lean_rad: tuple[float, float] = LEAN_RANGE_RAD
-    throttle: tuple[float, float] = UNIT_RANGE
-    steer: tuple[float, float] = UNIT_RANGE
-    p1yd_m: tuple[float, float] = P1YD_RANGE_M
+    lean_rad: Range = list(LEAN_RANGE_RAD)
+    throttle: Range = list(UNIT_RANGE)
+    steer: Range = list(UNIT_RANGE)
+    p1yd_m: Range = list(P1YD_RANGE_M)
     push_force_max_n: float = PUSH_FORCE_MAX_N
-    push_duration_s: tuple[float, float] = PUSH_DURATION_RANGE_S
-    ws_rate_hz: tuple[float, float] = WS_RATE_RANGE_HZ
+    push_duration_s: Range = list(PUSH_DURATION_RANGE_S)
+    ws_rate_hz: Range = list(WS_RATE_RANGE_HZ)
     watchdog_s: float = 0.5
 
 
@@ -76,7 +113,10 @@ def create_app(bridge: ZenohBridge, token: str | None = None, host: str | None =
         "handle: resend rider/remote commands at 2 Hz or more, or the twin's 0.5 s watchdog returns them to neutral.",
     )
     topics = bridge.topics
-    app.add_middleware(LoopbackGuard, configured_host=host)
+    # The guard learns the POST routes at the first request (they are declared below), so that a
+    # POST to a GET route gets FastAPI's 405 rather than a content-type complaint.
+    app.add_middleware(LoopbackGuard, configured_host=host,
+                       post_paths=lambda: {r.path for r in app.routes if "POST" in getattr(r, "methods", ())})
 
     def check_token(request: Request) -> None:
         """With a token set, every /api route needs it (Authorization: Bearer, or X-Koraidon-Token)."""
@@ -100,7 +140,7 @@ def create_app(bridge: ZenohBridge, token: str | None = None, host: str | None =
         errors = [{"loc": [str(x) for x in e.get("loc", ())], "msg": str(e.get("msg")), "type": str(e.get("type"))} for e in exc.errors()]
         return JSONResponse(status_code=422, content={"detail": error_text(exc), "errors": errors})
 
-    @app.get("/api/health", response_model=Health, tags=["status"], dependencies=guarded)
+    @app.get("/api/health", response_model=Health, tags=["status"], dependencies=guarded, responses=_GUARD)
     def health() -> Health:
         """Online when the twin's liveliness token is up and its last state is under 1 s old."""
         state = bridge.state()
@@ -113,17 +153,18 @@ def create_app(bridge: ZenohBridge, token: str | None = None, host: str | None =
             rider_present=state["rider"]["present"] if state else None,
         )
 
-    @app.get("/api/state", tags=["status"], dependencies=guarded)
+    @app.get("/api/state", tags=["status"], dependencies=guarded, responses={**_GUARD, **_doc(503, "the twin is offline")})
     def state() -> dict:
         """The latest state published on `koraidon/state` (fields: twin/README.md)."""
         return require_online()
 
-    @app.get("/api/limits", response_model=Limits, tags=["status"], dependencies=guarded)
+    @app.get("/api/limits", response_model=Limits, tags=["status"], dependencies=guarded, responses=_GUARD)
     def limits() -> Limits:
         """The accepted range of every command field."""
         return Limits()
 
-    @app.get("/api/events", tags=["status"], dependencies=guarded)
+    @app.get("/api/events", tags=["status"], dependencies=guarded,
+             responses={**_GUARD, **_doc(422, "after_seq or limit out of range", ValidationFailed)})
     def events(after_seq: int = Query(0, ge=0), limit: int = Query(100, ge=1, le=500)) -> list:
         """Recent events (mode / gait changes, outrigger contacts, rejected commands, watchdog)."""
         return bridge.recent_events(after_seq, limit)
@@ -132,7 +173,7 @@ def create_app(bridge: ZenohBridge, token: str | None = None, host: str | None =
         bridge.put(key, payload)
         return Accepted(topic=key, command=payload)
 
-    @app.post("/api/rider", response_model=Accepted, tags=["commands"], dependencies=guarded)
+    @app.post("/api/rider", response_model=Accepted, tags=["commands"], dependencies=guarded, responses=_COMMAND)
     def rider(cmd: RiderCommand) -> Accepted:
         """Rider lean (rad), throttle and steer ([-1, 1]). Resend at >= 2 Hz while held."""
         state = require_online()
@@ -140,7 +181,7 @@ def create_app(bridge: ZenohBridge, token: str | None = None, host: str | None =
             raise HTTPException(409, "the twin is riderless: use /api/remote, or reset with a rider")
         return _send(topics.cmd_rider, cmd.model_dump(exclude={"schema_"}))
 
-    @app.post("/api/remote", response_model=Accepted, tags=["commands"], dependencies=guarded)
+    @app.post("/api/remote", response_model=Accepted, tags=["commands"], dependencies=guarded, responses=_COMMAND)
     def remote(cmd: RemoteCommand) -> Accepted:
         """Wireless controller of the riderless robot: P1yd (m), throttle, steer, enabled."""
         state = require_online()
@@ -148,34 +189,34 @@ def create_app(bridge: ZenohBridge, token: str | None = None, host: str | None =
             raise HTTPException(409, "a rider is on the robot: the wireless controller drives the riderless robot only")
         return _send(topics.cmd_remote, cmd.model_dump(exclude={"schema_"}))
 
-    @app.post("/api/sim/reset", response_model=Accepted, tags=["sim"], dependencies=guarded)
-    def reset(cmd: Optional[ResetCommand] = None) -> Accepted:
-        """Back to standstill; `{"rider": false}` switches to the riderless robot (and true back)."""
+    @app.post("/api/sim/reset", response_model=Accepted, tags=["sim"], dependencies=guarded, responses=_WRITE)
+    def reset(cmd: ResetCommand) -> Accepted:
+        """Back to standstill (`{}`); `{"rider": false}` switches to the riderless robot (and true back)."""
         require_online()
         payload = {"action": "reset"}
-        if cmd is not None and cmd.rider is not None:
+        if cmd.rider is not None:
             payload["rider"] = cmd.rider
         return _send(topics.cmd_sim, payload)
 
-    @app.post("/api/sim/pause", response_model=Accepted, tags=["sim"], dependencies=guarded)
-    def pause() -> Accepted:
+    @app.post("/api/sim/pause", response_model=Accepted, tags=["sim"], dependencies=guarded, responses=_WRITE)
+    def pause(cmd: EmptyCommand) -> Accepted:
+        """Freeze the simulation (body `{}`)."""
         require_online()
         return _send(topics.cmd_sim, {"action": "pause"})
 
-    @app.post("/api/sim/resume", response_model=Accepted, tags=["sim"], dependencies=guarded)
-    def resume() -> Accepted:
+    @app.post("/api/sim/resume", response_model=Accepted, tags=["sim"], dependencies=guarded, responses=_WRITE)
+    def resume(cmd: EmptyCommand) -> Accepted:
+        """Run again (body `{}`)."""
         require_online()
         return _send(topics.cmd_sim, {"action": "resume"})
 
-    @app.post("/api/sim/push", response_model=Accepted, tags=["sim"], dependencies=guarded)
+    @app.post("/api/sim/push", response_model=Accepted, tags=["sim"], dependencies=guarded, responses=_WRITE)
     def push(cmd: PushCommand) -> Accepted:
-        """A force on the trunk (N, world frame) for duration_s; each component and the norm at most 2000 N."""
+        """A force on the trunk (N, world frame) for duration_s; each component within +-2000 N (the schema says all)."""
         require_online()
-        if sum(f * f for f in cmd.force_n) ** 0.5 > PUSH_FORCE_MAX_N:
-            raise HTTPException(422, f"force_n: the norm must be at most {PUSH_FORCE_MAX_N} N")
         return _send(topics.cmd_sim, {"action": "push", "force_n": cmd.force_n, "duration_s": cmd.duration_s})
 
-    @app.post("/api/sim/support", response_model=Accepted, tags=["sim"], dependencies=guarded)
+    @app.post("/api/sim/support", response_model=Accepted, tags=["sim"], dependencies=guarded, responses=_WRITE)
     def support(cmd: SupportCommand) -> Accepted:
         """Support posture (limbs to the ground) for mounting and dismounting, at standstill."""
         require_online()

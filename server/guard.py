@@ -38,9 +38,11 @@ def allowed_hosts(configured_host: str | None) -> frozenset:
 
 
 class LoopbackGuard:
-    def __init__(self, app, configured_host: str | None = None) -> None:
+    def __init__(self, app, configured_host: str | None = None, post_paths=None) -> None:
         self.app = app
         self.hosts = allowed_hosts(configured_host)
+        self._post_paths_fn = post_paths  # () -> the paths that take a POST (None: every path)
+        self._post_paths = None
 
     async def __call__(self, scope, receive, send):
         if scope["type"] not in ("http", "websocket"):
@@ -54,7 +56,7 @@ class LoopbackGuard:
         writes = websocket or scope.get("method", "GET") in WRITE_METHODS
         if writes and origin is not None and not self._same_origin(origin, host):
             return await self._refuse(send, websocket, 403, f"cross-origin request refused (Origin {origin!r})")
-        if not websocket and writes:
+        if not websocket and scope.get("method") == "POST" and self._takes_post(scope.get("path", "")):
             ctype = headers.get("content-type", "").split(";", 1)[0].strip().lower()
             if ctype != "application/json":
                 return await self._refuse(send, False, 415, "send Content-Type: application/json (also for a body-less command)")
@@ -63,6 +65,14 @@ class LoopbackGuard:
                 return await self._refuse(send, False, 413, f"body too large: at most {MAX_BODY_BYTES} bytes")
             receive = self._capped(receive, send)
         return await self.app(scope, receive, send)
+
+    def _takes_post(self, path: str) -> bool:
+        """JSON and size rules apply where a POST is served; elsewhere the app answers 405."""
+        if self._post_paths_fn is None:
+            return True
+        if self._post_paths is None:
+            self._post_paths = frozenset(self._post_paths_fn())
+        return path in self._post_paths
 
     @staticmethod
     def _same_origin(origin: str, host: str) -> bool:

@@ -39,7 +39,7 @@ def test_health_reports_online_with_a_fresh_state(service):
 
 
 def test_rest_drives_the_robot_then_stops_it(service):
-    service.client.post("/api/sim/reset")
+    service.client.post("/api/sim/reset", json={})
     _wait(lambda: service.state()["t"] < 1.0, 3.0)
     service.stream("/api/rider", {"throttle": 0.6}, seconds=3.5)
     s = service.state()
@@ -53,7 +53,7 @@ def test_rest_drives_the_robot_then_stops_it(service):
 
 
 def test_push_at_standstill_makes_the_roll_react(service):
-    service.client.post("/api/sim/reset")
+    service.client.post("/api/sim/reset", json={})
     _wait(lambda: service.state()["t"] < 1.0, 3.0)
     time.sleep(0.5)
     r = service.client.post("/api/sim/push", json={"force_n": [0, 600, 0], "duration_s": 0.2})
@@ -125,7 +125,7 @@ REST_BAD = [
     ("/api/rider", [1, 2]), ("/api/rider", "null"), ("/api/remote", {"p1yd_m": 3.0}),
     ("/api/remote", {"enabled": "yes"}), ("/api/sim/push", {"force_n": [0, 1e7, 0]}),
     ("/api/sim/push", {"force_n": [0, 1]}), ("/api/sim/push", {"duration_s": 100}),
-    ("/api/sim/push", {"force_n": [1500, 1500, 0]}), ("/api/sim/push", {"force_n": "left"}),
+    ("/api/sim/push", {"force_n": [2500, 0, 0]}), ("/api/sim/push", {"force_n": "left"}),
     ("/api/sim/reset", {"rider": "maybe"}), ("/api/sim/support", {"enabled": 3}),
     ("/api/rider", {"schema": 7}),
 ]
@@ -183,7 +183,7 @@ def test_bad_zenoh_commands_are_rejected_with_events_and_the_sim_keeps_running(s
 
 
 def test_watchdog_brakes_when_the_throttle_stream_stops(service):
-    service.client.post("/api/sim/reset")
+    service.client.post("/api/sim/reset", json={})
     _wait(lambda: service.state()["t"] < 1.0, 3.0)
     seq = last_event_seq(service)
     service.stream("/api/rider", {"throttle": 0.6}, seconds=3.0)

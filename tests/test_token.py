@@ -40,7 +40,7 @@ def test_with_a_token_every_get_route_needs_it(secured, path):
 
 def test_with_a_token_a_command_without_it_is_refused_and_changes_nothing(secured):
     with httpx.Client(base_url=secured.base, timeout=5.0) as c:
-        r = c.post("/api/sim/pause", headers={"Content-Type": "application/json"})
+        r = c.post("/api/sim/pause", json={})
     assert r.status_code == 401 and "token" in r.json()["detail"]
     time.sleep(0.3)
     assert not secured.state()["paused"]

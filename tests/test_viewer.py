@@ -125,7 +125,7 @@ def test_the_view_says_fallen_after_a_capsize_and_standstill_after_the_reset(vie
     assert r.status_code == 200, r.text
     page.get_by_text("FALLEN").first.wait_for(timeout=15000)
     assert service.state()["mode"] == "fallen"
-    service.client.post("/api/sim/reset")
+    service.client.post("/api/sim/reset", json={})
     page.get_by_text("standstill").first.wait_for(timeout=15000)
     assert page.get_by_text("FALLEN").count() == 0
 

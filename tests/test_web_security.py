@@ -34,9 +34,9 @@ def test_a_cross_site_json_post_is_refused(service):
 
 def test_a_same_origin_post_and_one_without_origin_are_allowed(service):
     own = service.base.removeprefix("http://")
-    r = raw(service, "POST", "/api/sim/resume", {"Origin": service.base, "Host": own, "Content-Type": "application/json"})
+    r = raw(service, "POST", "/api/sim/resume", {"Origin": service.base, "Host": own, "Content-Type": "application/json"}, b"{}")
     assert r.status_code == 200, r.text
-    assert raw(service, "POST", "/api/sim/resume", {"Content-Type": "application/json"}).status_code == 200
+    assert raw(service, "POST", "/api/sim/resume", {"Content-Type": "application/json"}, b"{}").status_code == 200
 
 
 @pytest.mark.parametrize("ctype", [None, "text/plain", "application/x-www-form-urlencoded", "multipart/form-data"])

@@ -30,12 +30,21 @@ def _number(value):
 
 
 def Number(lo: float, hi: float, description: str):  # noqa: N802 - a type factory
-    return Annotated[float, BeforeValidator(_number), Field(ge=lo, le=hi, description=description)]
+    # Field first: after a BeforeValidator pydantic writes ge/le into the JSON Schema verbatim
+    # instead of minimum/maximum, and the OpenAPI document then promised no range at all.
+    return Annotated[float, Field(ge=lo, le=hi, description=description), BeforeValidator(_number)]
+
+
+def _not_bool(value):
+    if isinstance(value, bool):  # True == 1 in Python: a lax Literal[1] took `"schema": true`
+        raise ValueError("must be the integer 1, not a boolean")
+    return value
 
 
 class _Command(BaseModel):
     model_config = ConfigDict(extra="forbid")
-    schema_: Optional[Literal[1]] = Field(default=None, alias="schema", description="payload schema version (1)")
+    schema_: Annotated[Optional[Literal[1]], BeforeValidator(_not_bool)] = Field(
+        default=None, alias="schema", description="payload schema version (1)")
 
 
 class RiderCommand(_Command):
@@ -69,6 +78,10 @@ class ResetCommand(_Command):
     """Reset to standstill; optionally switch rider present / riderless."""
 
     rider: Optional[StrictBool] = None
+
+
+class EmptyCommand(_Command):
+    """A command with no fields (pause, resume): the body is `{}`, and still JSON (server/guard.py)."""
 
 
 class SupportCommand(_Command):

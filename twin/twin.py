@@ -189,8 +189,6 @@ class Twin:
             raise ValueError(f"force_n must have 3 components, got {len(f)}")
         for i, fi in enumerate(f):
             _check(f"force_n[{i}]", fi, -PUSH_FORCE_MAX_N, PUSH_FORCE_MAX_N)
-        if math.hypot(*f) > PUSH_FORCE_MAX_N:
-            raise ValueError(f"|force_n| must be at most {PUSH_FORCE_MAX_N} N")
         dur = _check("duration_s", duration_s, *PUSH_DURATION_RANGE_S)
         self._push_force = np.array(f)
         self._push_until_s = self.data.time + dur
