@@ -5,7 +5,7 @@ VENV := .venv
 PY := $(VENV)/bin/python
 STAMP := $(VENV)/.installed
 
-.PHONY: run test bench campaign venv browser clean
+.PHONY: run test smoke bench campaign venv browser clean
 
 $(STAMP): pyproject.toml
 	@test -x $(PY) || $(PYTHON) -m venv $(VENV)
@@ -15,8 +15,13 @@ $(STAMP): pyproject.toml
 
 venv: $(STAMP)
 
+# ARGS go to the launcher, e.g. make run ARGS="--speed 2 --riderless"
 run: $(STAMP)
-	$(PY) -m server
+	$(PY) -m server $(ARGS)
+
+# Headless smoke tests: start a service on free ports, run koraidon-smoke against it, stop it.
+smoke: $(STAMP)
+	$(PY) -m server.smoke --start
 
 # The browser tests drive Debian's chromium (no browser can be downloaded here): install it
 # when it is absent and we are root, else say in one line what to run.

@@ -172,7 +172,8 @@ class Launcher:
 
 def build_children(args) -> list[Child]:
     py = sys.executable
-    twin = [py, "-m", "twin", "--endpoint", args.endpoint, "--prefix", args.prefix, "--speed", str(args.speed)]
+    twin = [py, "-m", "twin", "--endpoint", args.endpoint, "--prefix", args.prefix, "--speed", str(args.speed),
+            "--watchdog-s", str(getattr(args, "watchdog_s", 0.5))]
     if args.riderless:
         twin.append("--riderless")
     api = [py, "-m", "server.api", "--host", args.host, "--port", str(args.port), "--endpoint", args.endpoint, "--prefix", args.prefix]

@@ -11,6 +11,11 @@ watchdog returns it to neutral (steer 0, lean 0, P1yd 0, and throttle 0 after
 a brake: the rider's grip is pushed at WATCHDOG_BRAKE until V_ox is under
 0.05 m/s; the remote's speed request of 0 brakes by itself), so the robot
 brakes to standstill and keeps its balance, and says so on events.
+
+The watchdog counts wall time, also at `--speed` > 1: it guards against a client that
+died (a closed tab, a killed script), and a client's silence is wall time. At --speed 4 the
+robot therefore runs 2 simulated seconds on a dead client's last command before braking;
+a client streaming at 20 Hz wall is never mistaken for dead at any speed.
 """
 
 from __future__ import annotations
@@ -31,7 +36,8 @@ from twin.model_export import export_model
 from twin.twin import Twin
 
 log = logging.getLogger("twin.service")
-WATCHDOG_S = 0.5
+WATCHDOG_S = 0.5  # the default; --watchdog-s sets it
+WATCHDOG_RANGE_S = (0.1, 60.0)
 WATCHDOG_BRAKE = -0.5  # grip push while the watchdog stops a riding robot
 
 
@@ -46,7 +52,11 @@ class TwinService:
         terrain: str = "flat",
         seed: int = 0,
         vef: bool = True,
+        watchdog_s: float = WATCHDOG_S,
     ) -> None:
+        if not (WATCHDOG_RANGE_S[0] <= watchdog_s <= WATCHDOG_RANGE_S[1]):
+            raise ValueError(f"watchdog_s must be in {list(WATCHDOG_RANGE_S)}")
+        self.watchdog_s = watchdog_s
         if not (0.05 <= speed <= 100.0):
             raise ValueError("speed must be in [0.05, 100]")
         if not (10.0 <= rate_hz <= 1000.0):
@@ -150,14 +160,14 @@ class TwinService:
 
     def _watchdogs(self, now: float) -> None:
         for source, last in self._last_active.items():
-            if last is not None and now - last > WATCHDOG_S:
+            if last is not None and now - last > self.watchdog_s:
                 self._last_active[source] = None
                 if source == "rider" and self.twin.rider_present:
                     self.twin.set_rider(0.0, 0.0, 0.0)
                     self._safe_stop = True
                 elif source == "remote":
                     self.twin.set_remote(0.0, 0.0, 0.0, enabled=self.twin.remote.enabled and not self.twin.rider_present)
-                self.event("watchdog", source=source, reason=f"no {source} command for {WATCHDOG_S} s: throttle, steer, lean and P1yd set to 0")
+                self.event("watchdog", source=source, reason=f"no {source} command for {self.watchdog_s:g} s: throttle, steer, lean and P1yd set to 0")
 
     def _brake_to_stop(self, state: dict) -> None:
         if not self._safe_stop or not self.twin.rider_present:
