@@ -6,7 +6,7 @@ import argparse
 import importlib
 import sys
 
-ALL = ("loop", "latency", "load", "memory", "campaign")
+ALL = ("loop", "latency", "load", "memory", "campaign", "flood")
 
 
 def main(argv: list[str] | None = None) -> int:

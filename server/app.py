@@ -16,7 +16,7 @@ from fastapi.staticfiles import StaticFiles
 from pydantic import BaseModel, Field
 
 from server.bridge import ZenohBridge
-from server.guard import LOOPBACK_NAMES, LoopbackGuard
+from server.guard import LOOPBACK_NAMES, RATE_PER_S, LoopbackGuard
 from twin.commands import EmptyCommand, PushCommand, RemoteCommand, ResetCommand, RiderCommand, SupportCommand, error_text
 from twin.limits import LEAN_RANGE_RAD, P1YD_RANGE_M, PUSH_DURATION_RANGE_S, PUSH_FORCE_MAX_N, UNIT_RANGE
 
@@ -24,6 +24,7 @@ WS_SUBPROTOCOL = "koraidon"
 WS_TOKEN_PREFIX = "koraidon.token."
 STATIC_DIR = Path(__file__).resolve().parents[1] / "web_panels" / "static"
 WS_RATE_RANGE_HZ = (1.0, 100.0)
+WS_MESSAGES_PER_S = 10  # {"rate_hz": x} changes a client may send per second
 
 
 def loopback_http_url(url: str | None) -> str | None:
@@ -75,6 +76,7 @@ def _doc(status: int, text: str, model=ErrorBody) -> dict:
 
 # What the guard (server/guard.py) and the routes answer besides 200, documented on every route.
 _GUARD = {**_doc(421, "the Host header is not this service's (DNS rebinding)"),
+          **_doc(429, f"over {RATE_PER_S:g} requests per second from this client (Retry-After: 1)"),
           **_doc(401, "the service has a token and the request does not carry it")}
 _WRITE = {**_GUARD, **_doc(403, "a cross-origin request (a foreign Origin header)"),
           **_doc(400, "the body is not UTF-8 text"), **_doc(413, "a body over 64 KiB"), **_doc(415, "Content-Type is not application/json (also for an empty {})"),
@@ -249,8 +251,16 @@ def create_app(bridge: ZenohBridge, token: str | None = None, host: str | None =
         rate = {"hz": rate_hz}
 
         async def reader():
+            window, count = loop.time(), 0
             while True:
                 msg = await ws.receive_text()
+                count += 1
+                if loop.time() - window >= 1.0:
+                    window, count = loop.time(), 1
+                if count > WS_MESSAGES_PER_S:  # a client flooding its socket: told, not obeyed
+                    if count == WS_MESSAGES_PER_S + 1:
+                        await ws.send_text(json.dumps({"error": f"at most {WS_MESSAGES_PER_S} messages per second"}))
+                    continue
                 try:
                     hz = float(json.loads(msg).get("rate_hz"))
                     if WS_RATE_RANGE_HZ[0] <= hz <= WS_RATE_RANGE_HZ[1]:
@@ -261,9 +271,9 @@ def create_app(bridge: ZenohBridge, token: str | None = None, host: str | None =
                     err = 'send {"rate_hz": <number>}'
                 await ws.send_text(json.dumps({"error": err}))
 
+        loop = asyncio.get_running_loop()
         task = asyncio.create_task(reader())
         last = None
-        loop = asyncio.get_running_loop()
         next_send = loop.time()
         try:
             while not task.done():

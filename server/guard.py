@@ -9,17 +9,46 @@ and Chrome's DevTools endpoint do, this pure ASGI middleware refuses:
   (curl, scripts, the tests) is allowed, since browsers always send one cross-site;
 - a state-changing request whose Content-Type is not application/json, bodies or not (a
   "simple" cross-site request cannot set it without a CORS preflight, which we never grant): 415;
-- a body over MAX_BODY_BYTES: 413, before anything reads it.
+- a body over MAX_BODY_BYTES: 413, before anything reads it;
+- a client over RATE_PER_S requests or WebSocket handshakes per second, with a burst of as
+  many: 429 with Retry-After (a runaway script must not starve the twin's host). A client is a
+  connection (address and port): on loopback every local program has the same address, and a
+  script's flood must not lock the user's dashboard out. WebSocket handshakes, each on a new
+  connection, are also counted per address (WS_HANDSHAKES_PER_S).
 """
 
 from __future__ import annotations
 
 import json
+import time
 from urllib.parse import urlsplit
 
 LOOPBACK_NAMES = ("127.0.0.1", "localhost", "::1")
 WRITE_METHODS = ("POST", "PUT", "PATCH", "DELETE")
 MAX_BODY_BYTES = 64 * 1024
+RATE_PER_S = 200.0  # per connection; the dashboard sends about 45 requests per second
+WS_HANDSHAKES_PER_S = 20.0  # per address: every handshake is a new connection, so it has its own count
+
+
+class ClientBuckets:
+    """One token bucket per client (address, port); take() says whether this request may pass."""
+
+    def __init__(self, per_s: float, max_clients: int = 1024) -> None:
+        self.per_s, self.max_clients = per_s, max_clients
+        self.buckets: dict[tuple, list[float]] = {}
+
+    def take(self, client: tuple, now: float) -> bool:
+        b = self.buckets.get(client)
+        if b is None:
+            if len(self.buckets) >= self.max_clients:
+                self.buckets.clear()  # bounded memory; a forgotten client starts with a full bucket
+            b = self.buckets[client] = [self.per_s, now]
+        b[0] = min(self.per_s, b[0] + (now - b[1]) * self.per_s)
+        b[1] = now
+        if b[0] < 1.0:
+            return False
+        b[0] -= 1.0
+        return True
 
 
 def host_name(host_header: str) -> str:
@@ -38,8 +67,10 @@ def allowed_hosts(configured_host: str | None) -> frozenset:
 
 
 class LoopbackGuard:
-    def __init__(self, app, configured_host: str | None = None, post_paths=None) -> None:
+    def __init__(self, app, configured_host: str | None = None, post_paths=None, rate_per_s: float = RATE_PER_S) -> None:
         self.app = app
+        self.rate = ClientBuckets(rate_per_s)
+        self.handshakes = ClientBuckets(WS_HANDSHAKES_PER_S)
         self.hosts = allowed_hosts(configured_host)
         self._post_paths_fn = post_paths  # () -> the paths that take a POST (None: every path)
         self._post_paths = None
@@ -52,6 +83,16 @@ class LoopbackGuard:
         websocket = scope["type"] == "websocket"
         if host_name(host) not in self.hosts:
             return await self._refuse(send, websocket, 421, f"host not allowed: {host!r} (this service answers to {sorted(self.hosts)})")
+        path = scope.get("path", "")
+        if path.startswith(("/api/", "/ws/")):
+            client = tuple(scope.get("client") or ("?", 0))
+            now = time.monotonic()
+            if websocket and not self.handshakes.take((client[0],), now):
+                return await self._refuse(send, True, 429, f"too many WebSocket handshakes: at most {WS_HANDSHAKES_PER_S:g} per second",
+                                          scope=scope, headers=[(b"retry-after", b"1")])
+            if not self.rate.take(client, now):
+                return await self._refuse(send, websocket, 429, f"too many requests: at most {self.rate.per_s:g} per second per client",
+                                          scope=scope, headers=[(b"retry-after", b"1")])
         origin = headers.get("origin")
         writes = websocket or scope.get("method", "GET") in WRITE_METHODS
         if writes and origin is not None and not self._same_origin(origin, host):
@@ -95,12 +136,17 @@ class LoopbackGuard:
         return wrapped
 
     @staticmethod
-    async def _refuse(send, websocket: bool, status: int, detail: str) -> None:
+    async def _refuse(send, websocket: bool, status: int, detail: str, scope=None, headers=()) -> None:
+        body = json.dumps({"detail": detail}).encode()
+        head = [(b"content-type", b"application/json"), (b"content-length", str(len(body)).encode()), *headers]
         if websocket:
+            if scope is not None and "websocket.http.response" in scope.get("extensions", {}):
+                # The server can answer the handshake with our own status (429 here).
+                await send({"type": "websocket.http.response.start", "status": status, "headers": head})
+                await send({"type": "websocket.http.response.body", "body": body})
+                return
             # Closing before accepting makes the server answer the handshake with 403.
             await send({"type": "websocket.close", "code": 1008, "reason": detail[:120]})
             return
-        body = json.dumps({"detail": detail}).encode()
-        await send({"type": "http.response.start", "status": status,
-                    "headers": [(b"content-type", b"application/json"), (b"content-length", str(len(body)).encode())]})
+        await send({"type": "http.response.start", "status": status, "headers": head})
         await send({"type": "http.response.body", "body": body})

@@ -6,7 +6,7 @@ import json
 
 import pytest
 
-from bench import campaign, latency, load, loop, memory
+from bench import campaign, latency, load, loop, memory, flood
 from bench.common import RESULTS
 
 
@@ -55,3 +55,11 @@ def test_campaign_benchmark_compares_all_workers_with_one():
     assert data["speedup_all_over_one"] == pytest.approx(
         res["all_workers"]["sim_s_per_wall_s"] / res["one_worker"]["sim_s_per_wall_s"], rel=1e-9)
     assert data["one_worker"]["simulated_s"] == pytest.approx(data["all_workers"]["simulated_s"])  # the same rides
+
+
+def test_flood_benchmark_compares_real_time_under_a_1000_per_second_flood_with_rest():
+    res = flood.run(short=True)
+    data = _result("flood")
+    assert data["zenoh_rate_hz"] > 500
+    assert data["rtf_ratio_flood_over_rest"] == pytest.approx(res["rtf_under_flood"] / res["rtf_at_rest"], rel=1e-9)
+    assert data["rest_status_counts"].get("429", 0) > 0 and data["throttle_after_flood"] == 0.0

@@ -22,7 +22,6 @@ from __future__ import annotations
 
 import json
 import logging
-import queue
 import threading
 import time
 
@@ -39,6 +38,28 @@ log = logging.getLogger("twin.service")
 WATCHDOG_S = 0.5  # the default; --watchdog-s sets it
 WATCHDOG_RANGE_S = (0.1, 60.0)
 WATCHDOG_BRAKE = -0.5  # grip push while the watchdog stops a riding robot
+PENDING_KEYS_MAX = 16  # distinct command keys held between two ticks (there are three real ones)
+REJECTION_EVENTS_PER_S = 50.0
+REJECTION_LOGS_PER_S = 2.0
+
+
+class RateBudget:
+    """A token bucket of `per_s` with a burst of as many: take() returns the number of
+    refusals since the last success (0, 1, ...) when allowed, None when over budget."""
+
+    def __init__(self, per_s: float) -> None:
+        self.per_s, self.tokens, self.t, self.skipped = per_s, per_s, None, 0
+
+    def take(self, now: float) -> int | None:
+        if self.t is not None:
+            self.tokens = min(self.per_s, self.tokens + (now - self.t) * self.per_s)
+        self.t = now
+        if self.tokens < 1.0:
+            self.skipped += 1
+            return None
+        self.tokens -= 1.0
+        skipped, self.skipped = self.skipped, 0
+        return skipped
 
 
 class TwinService:
@@ -67,7 +88,12 @@ class TwinService:
         self.terrain, self.seed, self.vef = terrain, seed, vef
         self._build_twin(rider)
         self.paused = False
-        self._commands: queue.SimpleQueue = queue.SimpleQueue()
+        # Bounded: per key (channel) only the latest command since the last tick is kept, so a
+        # flood costs a dict store per message, never a backlog (issue 14, floods).
+        self._pending: dict[str, tuple[bytes, float]] = {}
+        self._pending_lock = threading.Lock()
+        self._log_budget = RateBudget(REJECTION_LOGS_PER_S)
+        self._event_budget = RateBudget(REJECTION_EVENTS_PER_S)
         self._last_active = {"rider": None, "remote": None}  # wall time of the last non-neutral command
         self._safe_stop = False  # the watchdog is braking the rider's robot to a stop
         self.stop_event = threading.Event()
@@ -77,7 +103,7 @@ class TwinService:
         self._sub = self.session.declare_subscriber(self.topics.cmd_any, self._on_command)
         self._queryable = self.session.declare_queryable(self.topics.model, self._on_model_query)
         self._token = self.session.liveliness().declare_token(self.topics.alive_twin)
-        self.stats = {"published": 0, "late_ticks": 0, "rejected": 0, "rtf": 0.0}
+        self.stats = {"published": 0, "late_ticks": 0, "rejected": 0, "rtf": 0.0, "superseded": 0, "dropped_keys": 0}
 
     # -- twin -----------------------------------------------------------------------------
     def _build_twin(self, rider: bool) -> None:
@@ -86,7 +112,14 @@ class TwinService:
 
     # -- Zenoh callbacks: never block, never call Zenoh (shared/notes/PITFALLS.md) ----------
     def _on_command(self, sample) -> None:
-        self._commands.put((str(sample.key_expr), sample.payload.to_bytes(), time.monotonic()))
+        key = str(sample.key_expr)
+        with self._pending_lock:
+            if key in self._pending:
+                self.stats["superseded"] += 1  # the latest command per channel and tick wins
+            elif len(self._pending) >= PENDING_KEYS_MAX:
+                self.stats["dropped_keys"] += 1  # a flood of made-up keys: bounded too
+                return
+            self._pending[key] = (sample.payload.to_bytes(), time.monotonic())
 
     def _on_model_query(self, query) -> None:
         query.reply(self.topics.model, self._model_payload)
@@ -97,11 +130,17 @@ class TwinService:
         payload.update(fields)
         self._pub_events.put(encode(payload))
         if kind in ("rejected", "watchdog", "nonfinite_reset"):
-            log.info("event %s", payload)
+            skipped = self._log_budget.take(time.monotonic())
+            if skipped is not None:
+                log.info("event %s%s", payload, f" ({skipped} like it not logged)" if skipped else "")
 
     def _reject(self, key: str, reason: str) -> None:
         self.stats["rejected"] += 1
-        self.event("rejected", topic=key, reason=reason)
+        # Rejections are published and logged at a bounded rate; the count of those left out
+        # goes with the next one that is (a flood of bad input must not flood the log or the bus).
+        skipped = self._event_budget.take(time.monotonic())
+        if skipped is not None:
+            self.event("rejected", topic=key, reason=reason, **({"suppressed_before": skipped} if skipped else {}))
 
     # -- commands -------------------------------------------------------------------------
     def _handle(self, key: str, raw: bytes, received: float) -> None:
@@ -197,11 +236,9 @@ class TwinService:
             now = time.monotonic()
             if duration_s is not None and now - wall0 >= duration_s:
                 break
-            while True:
-                try:
-                    key, raw, received = self._commands.get_nowait()
-                except queue.Empty:
-                    break
+            with self._pending_lock:
+                pending, self._pending = self._pending, {}
+            for key, (raw, received) in pending.items():
                 try:
                     self._handle(key, raw, received)
                 except Exception as exc:  # never let input stop the loop
