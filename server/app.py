@@ -18,7 +18,9 @@ from pydantic import BaseModel, Field
 from server.bridge import ZenohBridge
 from server.guard import LOOPBACK_NAMES, RATE_PER_S, LoopbackGuard
 from twin.commands import EmptyCommand, PushCommand, RemoteCommand, ResetCommand, RiderCommand, SupportCommand, error_text
-from twin.limits import LEAN_RANGE_RAD, P1YD_RANGE_M, PUSH_DURATION_RANGE_S, PUSH_FORCE_MAX_N, UNIT_RANGE
+from control.config import DriveConfig, GaitConfig
+from twin.contract import state_schema
+from twin.limits import LEAN_RANGE_RAD, P1YD_RANGE_M, PUSH_DURATION_RANGE_S, PUSH_FORCE_MAX_N, UNIT_RANGE, WATCHDOG_S
 
 WS_SUBPROTOCOL = "koraidon"
 WS_TOKEN_PREFIX = "koraidon.token."
@@ -103,7 +105,9 @@ class Limits(BaseModel):
     push_force_max_n: float = PUSH_FORCE_MAX_N
     push_duration_s: Range = list(PUSH_DURATION_RANGE_S)
     ws_rate_hz: Range = list(WS_RATE_RANGE_HZ)
-    watchdog_s: float = 0.5
+    watchdog_s: float = WATCHDOG_S
+    gait_threshold_mps: float = Field(GaitConfig().v_th_mps, description="Table II's v_th: trot below, gallop above")
+    remote_speed_max_mps: float = Field(DriveConfig().remote_speed_max_mps, description="the remote's throttle 1.0")
 
 
 def create_app(bridge: ZenohBridge, token: str | None = None, host: str | None = None) -> FastAPI:
@@ -164,6 +168,11 @@ def create_app(bridge: ZenohBridge, token: str | None = None, host: str | None =
     def limits() -> Limits:
         """The accepted range of every command field."""
         return Limits()
+
+    @app.get("/api/schema", tags=["status"], dependencies=guarded, responses=_GUARD)
+    def schema() -> dict:
+        """The JSON Schema of the state (`/api/state`, `/ws/state`, Zenoh `koraidon/state`); also on `koraidon/schema`."""
+        return state_schema()
 
     @app.get("/api/events", tags=["status"], dependencies=guarded,
              responses={**_GUARD, **_doc(422, "after_seq or limit out of range", ValidationFailed)})

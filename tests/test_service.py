@@ -16,7 +16,7 @@ import zenoh
 
 from server.testing import REPO, Service, events_since, free_port, last_event_seq
 from twin.bus import Topics, zenoh_config
-from twin.state import STATE_SCHEMA_VERSION
+from twin.contract import STATE_SCHEMA_VERSION
 
 
 def _wait(pred, timeout_s: float, step_s: float = 0.05):

@@ -56,6 +56,10 @@ class Topics:
         return f"{self.prefix}/model"
 
     @property
+    def schema(self) -> str:
+        return f"{self.prefix}/schema"
+
+    @property
     def alive_twin(self) -> str:
         return f"{self.prefix}/alive/twin"
 

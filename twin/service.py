@@ -29,13 +29,13 @@ import zenoh
 from pydantic import ValidationError
 
 from twin.bus import DEFAULT_ENDPOINT, DEFAULT_PREFIX, STATE_RATE_HZ, Topics, encode, zenoh_config
+from twin.contract import state_schema
 from twin.commands import SCHEMA_VERSION, RemoteCommand, RiderCommand, SimCommand, error_text
-from twin.limits import COMMAND_MAX_BYTES
+from twin.limits import COMMAND_MAX_BYTES, WATCHDOG_S
 from twin.model_export import export_model
 from twin.twin import Twin
 
 log = logging.getLogger("twin.service")
-WATCHDOG_S = 0.5  # the default; --watchdog-s sets it
 WATCHDOG_RANGE_S = (0.1, 60.0)
 WATCHDOG_BRAKE = -0.5  # grip push while the watchdog stops a riding robot
 PENDING_KEYS_MAX = 16  # distinct command keys held between two ticks (there are three real ones)
@@ -102,6 +102,8 @@ class TwinService:
         self._pub_events = self.session.declare_publisher(self.topics.events)
         self._sub = self.session.declare_subscriber(self.topics.cmd_any, self._on_command)
         self._queryable = self.session.declare_queryable(self.topics.model, self._on_model_query)
+        self._schema_payload = encode(state_schema())
+        self._schema_queryable = self.session.declare_queryable(self.topics.schema, self._on_schema_query)
         self._token = self.session.liveliness().declare_token(self.topics.alive_twin)
         self.stats = {"published": 0, "late_ticks": 0, "rejected": 0, "rtf": 0.0, "superseded": 0, "dropped_keys": 0}
 
@@ -123,6 +125,9 @@ class TwinService:
 
     def _on_model_query(self, query) -> None:
         query.reply(self.topics.model, self._model_payload)
+
+    def _on_schema_query(self, query) -> None:
+        query.reply(self.topics.schema, self._schema_payload)
 
     # -- events ---------------------------------------------------------------------------
     def event(self, kind: str, **fields) -> None:
@@ -270,7 +275,7 @@ class TwinService:
                 rtf_sim = self.twin.data.time
 
     def close(self) -> None:
-        for handle in (self._token, self._queryable, self._sub, self._pub_state, self._pub_events):
+        for handle in (self._token, self._queryable, self._schema_queryable, self._sub, self._pub_state, self._pub_events):
             try:
                 handle.undeclare()
             except Exception:  # already gone at interpreter exit

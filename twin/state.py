@@ -1,17 +1,18 @@
-"""The state dict: what the twin publishes (Zenoh `koraidon/state`) and returns.
+"""The state dict: what the twin publishes (its typed contract and JSON Schema: twin/contract.py) (Zenoh `koraidon/state`) and returns.
 
 Plain JSON types only. Units are in the names (rad, rad/s, m, m/s, N m).
 Signs: x forward, y left, z up; roll phi_b positive about +x (the top moves
 toward -y); yaw positive to the left; delta_f, delta_r positive to the left;
 omega_r positive rolling forward; tau_drive positive drives forward along the
 rear wheel's heading. Physical quantities are the simulator's truth; the
-controller's own values (p1y_m, v_by_mps, v_byd_mps, v_ry_mps, p1yd_m,
+controller's own values (v_ox_est_mps, p1y_m, v_by_mps, v_byd_mps, v_ry_mps, p1yd_m,
 theta_cpg_rad, limb phases) are what the controller computed from its sensors.
 """
 
 from __future__ import annotations
 
-STATE_SCHEMA_VERSION = 2  # 2: envelope, fallen, mode 'fallen'
+from twin.contract import STATE_SCHEMA_VERSION  # the typed contract this dict follows
+
 LIMB_KEYS = ("LF", "RF", "LH", "RH")
 
 
@@ -19,7 +20,7 @@ def build_state(tw) -> dict:
     d = tw.data
     t = tw.controller.telemetry()
     truth = tw.truth()
-    joints = {n: float(d.qpos[a]) for n, a in tw._joint_qadr.items()}
+    joints = tw.joint_positions()
     omega_r = float(d.qvel[tw.rear_wheel_dof])
     env = tw.controller.envelope.status
     return {
@@ -33,6 +34,7 @@ def build_state(tw) -> dict:
         "yaw_rad": truth["yaw_rad"],
         "yaw_rate_rps": truth["yaw_rate_rps"],
         "v_ox_mps": truth["v_fwd_mps"],
+        "v_ox_est_mps": float(t.get("v_ox_mps", 0.0)),
         "delta_f_rad": joints["front_steer"],
         "delta_r_rad": joints["rear_steer"],
         "delta_r_cmd_rad": float(t.get("delta_r_cmd_rad", 0.0)),
@@ -57,7 +59,7 @@ def build_state(tw) -> dict:
             "predicted_yaw_rate_rps": env.predicted_yaw_rate_rps,
         },
         "fallen": t["mode"] == "fallen",
-        "outrigger_contact": bool(tw._outrigger_contact),
+        "outrigger_contact": tw.outrigger_contact,
         "outrigger_events": int(tw.outrigger_events),
         "outrigger_limit_rad": float(tw.table1.outrigger_angle_rad),
         "rider": {

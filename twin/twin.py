@@ -281,6 +281,16 @@ class Twin:
         yaw_rate = float((rot @ d.qvel[3:6])[2])  # body angular velocity in the world, z
         return {"roll_rad": roll, "pitch_rad": pitch, "yaw_rad": yaw, "yaw_rate_rps": yaw_rate, "v_fwd_mps": v_fwd}
 
+    def joint_positions(self) -> dict:
+        """Every named joint's position (rad), from the simulator."""
+        q = self.data.qpos
+        return {n: float(q[a]) for n, a in self._joint_qadr.items()}
+
+    @property
+    def outrigger_contact(self) -> bool:
+        """An outrigger touches the ground now."""
+        return bool(self._outrigger_contact)
+
     def state(self) -> dict:
         return build_state(self)
 

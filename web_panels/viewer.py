@@ -28,7 +28,6 @@ STALE_S = 1.0  # no state for this long: the view says stale
 FRAME_HZ = 60.0
 DEFAULT_CAMERA_OFFSET = np.array([-2.3, -3.0, 1.3])  # behind-left of the robot, m
 PANEL_HZ = 10.0
-OUTRIGGER_RAD = 0.088
 
 
 class Viewer:
@@ -55,7 +54,7 @@ class Viewer:
         self._build_gui()
         self.server.scene.set_up_direction("+z")
         self.server.scene.add_light_hemisphere("/light", intensity=1.0)
-        self.server.scene.add_light_directional("/sun", intensity=1.5, wxyz=(0.88, 0.28, -0.36, 0.0))
+        self.server.scene.add_light_directional("/sun", intensity=1.4, wxyz=(0.88, 0.28, -0.36, 0.0))
 
     def _declare(self, session: zenoh.Session) -> None:
         lv = session.liveliness()
@@ -210,6 +209,7 @@ class Viewer:
         self._paused = bool(s.get("paused"))
         roll = s["roll_rad"]
         contact = s["outrigger_contact"]
+        limit = s["outrigger_limit_rad"]  # from the state (Table I), never a copy here
         if online:
             paused = "  **(paused)**" if self._paused else ""
             if s["mode"] == "fallen":
@@ -221,11 +221,11 @@ class Viewer:
                 self.banner.content = f"### {s['mode']} · {s['gait']}{paused}{note}"
         self.status.content = (
             f"V_ox **{s['v_ox_mps']:.2f} m/s** · δr **{s['delta_r_rad']:+.2f} rad**  \n"
-            f"φ_b **{roll:+.3f} rad** of ±{OUTRIGGER_RAD} (outrigger){' **CONTACT**' if contact else ''}  \n"
+            f"φ_b **{roll:+.3f} rad** of ±{limit:.3f} (outrigger){' **CONTACT**' if contact else ''}  \n"
             f"outrigger contacts since reset: {s['outrigger_events']}"
         )
-        self.roll_bar.value = float(min(100.0, 100.0 * abs(roll) / OUTRIGGER_RAD))
-        self.roll_bar.color = "red" if contact or abs(roll) > 0.8 * OUTRIGGER_RAD else "green"
+        self.roll_bar.value = float(min(100.0, 100.0 * abs(roll) / limit))
+        self.roll_bar.color = "red" if contact or abs(roll) > 0.8 * limit else "green"
         self.dials.content = phase_dials_svg(s)
 
     def close(self) -> None:

@@ -5,9 +5,10 @@
 
 const STREAM_HZ = 20;
 const PLOT_SECONDS = 20;
-const OUTRIGGER_RAD = 0.088;
-const LEAN_MAX = 0.3;
-const P1YD_MAX = 0.08;
+// Limits come from the service (GET /api/limits, and the state's outrigger_limit_rad): one
+// source of truth, no copies here. Until they arrive the lean and P1yd ranges are zero.
+let OUTRIGGER_RAD = null;   // the state's outrigger_limit_rad (Table I, from the compiled model)
+let LEAN_MAX = 0, P1YD_MAX = 0, V_TH = null, REMOTE_SPEED_MAX = null;
 const $ = (id) => document.getElementById(id);
 // ?view=0 leaves the 3D view out of this page (a link instead): for machines without a GPU, where
 // software WebGL in the same tab can starve the 20 Hz command stream.
@@ -133,7 +134,19 @@ document.addEventListener("keyup", (e) => { const k = KEYMAP[e.key]; if (k) keys
 window.addEventListener("blur", () => keys.clear());
 $("lean").addEventListener("input", () => { rider.lean = parseFloat($("lean").value); });
 $("lean-zero").onclick = () => { rider.lean = 0; $("lean").value = 0; };
-$("lean-range").textContent = `±${LEAN_MAX.toFixed(2)}`;
+async function loadLimits() {
+  try {
+    const r = await fetch("/api/limits", { headers: authHeaders() });
+    if (r.status === 401) { askForToken(); setTimeout(loadLimits, 1000); return; }
+    const l = await r.json();
+    LEAN_MAX = l.lean_rad[1]; P1YD_MAX = l.p1yd_m[1]; V_TH = l.gait_threshold_mps; REMOTE_SPEED_MAX = l.remote_speed_max_mps;
+    $("lean-range").textContent = `±${LEAN_MAX.toFixed(2)}`;
+        $("remote-speed-max").textContent = REMOTE_SPEED_MAX.toFixed(1);
+  } catch (e) {
+    setTimeout(loadLimits, 1000);
+  }
+}
+loadLimits();
 
 let gamepadIndex = null;
 window.addEventListener("gamepadconnected", (e) => { gamepadIndex = e.gamepad.index; $("gamepad").textContent = `gamepad: ${e.gamepad.id}`; });
@@ -178,7 +191,6 @@ const remotePad = makePad($("pad"), { round: false, onChange: (p) => {
   remote.p1yd = p.x * P1YD_MAX; remote.throttle = Math.max(0, p.y);
   $("p1yd-val").textContent = remote.p1yd.toFixed(3); $("rthr-val").textContent = remote.throttle.toFixed(2);
 } });
-$("p1yd-max").textContent = P1YD_MAX.toFixed(2);
 $("rsteer").addEventListener("input", () => { remote.steer = parseFloat($("rsteer").value); $("rsteer-val").textContent = remote.steer.toFixed(2); });
 $("pad-zero").onclick = () => { remotePad.set(0, 0, false); $("rsteer").value = 0; remote.steer = 0; $("rsteer-val").textContent = "0.00"; };
 
@@ -232,12 +244,12 @@ function plot(id, title, series, yRange) {
   return new uPlot(opts, [[], ...series.map(() => [])], el);
 }
 const plots = {
-  roll: plot("plot-roll", "φ_b [rad] (outrigger ±0.088)", [
-    { label: "φ_b", stroke: "#2d6cdf", width: 1.5 },
-    { label: "+0.088", stroke: "#c0392b", dash: [5, 5] }, { label: "−0.088", stroke: "#c0392b", dash: [5, 5] }], [-0.1, 0.1]),
-  dr: plot("plot-dr", "δ_r [rad]", [{ label: "δ_r", stroke: "#8e44ad", width: 1.5 }], [-1.7, 1.7]),
-  vox: plot("plot-vox", "V_ox [m/s] (trot ≤ 1.5 < gallop)", [
-    { label: "V_ox", stroke: "#16a085", width: 1.5 }, { label: "v_th", stroke: "#777", dash: [4, 4] }], [-0.2, 2.4]),
+  roll: plot("plot-roll", "φ_b [rad] (dashed: the outriggers)", [
+    { label: "φ_b", stroke: "#2d6cdf", width: 2 },
+    { label: "outrigger +", stroke: "#c0392b", dash: [5, 5] }, { label: "outrigger −", stroke: "#c0392b", dash: [5, 5] }], [-0.1, 0.1]),
+  dr: plot("plot-dr", "δ_r [rad]", [{ label: "δ_r", stroke: "#8e44ad", width: 2 }], [-1.7, 1.7]),
+  vox: plot("plot-vox", "V_ox [m/s] (dashed: v_th, trot below, gallop above)", [
+    { label: "V_ox", stroke: "#16a085", width: 2 }, { label: "v_th", stroke: "#777", dash: [4, 4] }], [-0.2, 2.4]),
   tau: plot("plot-tau", "τ_drive [N m]", [{ label: "τ_drive", stroke: "#d35400", width: 1.2 }]),
 };
 window.addEventListener("resize", () => { for (const [k, p] of Object.entries(plots)) p.setSize({ width: $(`plot-${k}`).clientWidth - 8, height: 150 }); });
@@ -251,9 +263,9 @@ function record(s) {
 function redraw() {
   const n = buf.t.length;
   if (!n) return;
-  plots.roll.setData([buf.t, buf.roll, Array(n).fill(OUTRIGGER_RAD), Array(n).fill(-OUTRIGGER_RAD)]);
+  plots.roll.setData([buf.t, buf.roll, Array(n).fill(OUTRIGGER_RAD), Array(n).fill(OUTRIGGER_RAD === null ? null : -OUTRIGGER_RAD)]);
   plots.dr.setData([buf.t, buf.dr]);
-  plots.vox.setData([buf.t, buf.vox, Array(n).fill(1.5)]);
+  plots.vox.setData([buf.t, buf.vox, Array(n).fill(V_TH)]);
   plots.tau.setData([buf.t, buf.tau]);
   drawFootfall();
 }
@@ -302,6 +314,7 @@ function showState(s) {
   $("s-tau").textContent = fmt(s.tau_drive_nm, 1, "N m");
   $("s-p1y").textContent = fmt(s.p1y_m, 3, "m");
   $("s-out").textContent = `${s.outrigger_events}${s.outrigger_contact ? " (touching)" : ""}`;
+  OUTRIGGER_RAD = s.outrigger_limit_rad;
   const bar = $("margin-bar"), frac = Math.min(1, Math.abs(s.roll_rad) / OUTRIGGER_RAD);
   bar.style.width = `${(100 * frac).toFixed(1)}%`;
   bar.className = s.outrigger_contact ? "contact" : frac > 0.6 ? "warn" : "";
