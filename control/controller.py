@@ -14,6 +14,7 @@ import numpy as np
 
 from control import clearance, fore_aft, inputs, locomotion, neck, standstill
 from control.envelope import Envelope, delta_f_model_dot
+from control.gains import GainSchedule, Gains, check_stable
 from control.config import FORELIMBS, LIMBS, ControlConfig, RobotGeometry, speed_limit_mps
 from control.cpg import Cpg
 from control.ik import LevenbergMarquardtIK
@@ -103,7 +104,6 @@ class Controller:
         self.geometry = geometry
         self.config = config
         self.rider_present = rider_present
-        self.k_xi = standstill.k_xi_for_dcm_pole(geometry.omega_rps, config.balance.standstill_dcm_pole)
         self.torque_per_accel = standstill.lateral_torque_per_accel(geometry.m_lateral_rear_kg, geometry.r_r_m, geometry.l_m, geometry.l_f_m)
         self.v_limit_mps = speed_limit_mps(geometry, config.balance)
         e = config.envelope
@@ -117,6 +117,9 @@ class Controller:
             p1yd_rate_max_mps=e.p1yd_rate_max_mps,
             rear_steer_ss_max_rad=e.rear_steer_ss_max_rad,
         )
+        self.gain_schedule = GainSchedule(Gains.from_config(config))  # live tuning (control/gains.py)
+        self._applied_gains: Gains | None = None
+        self._apply_gains(self.gain_schedule.current)
         self.ik = {
             j: LevenbergMarquardtIK(geometry.forelimb if j in FORELIMBS else geometry.hindlimb, track_pitch=j in FORELIMBS)
             for j in LIMBS
@@ -128,7 +131,8 @@ class Controller:
         c = self.config
         self.modes = ModeMachine(c.mode, standstill_sign)
         self.cpg = Cpg(c.gait)
-        self.vef = VirtualExternalForce(c.balance.k_dob_per_s, c.balance.k_vef_per_s)
+        g = self.gain_schedule.current
+        self.vef = VirtualExternalForce(g.k_dob, g.k_vef)
         self.envelope.reset()
         self.rear_steer_target_rad = self.modes.standstill_sign * HALF_PI
         self.prev_wheel_rps: float | None = None
@@ -159,9 +163,35 @@ class Controller:
     def mode(self) -> str:
         return self.modes.mode
 
+    # -- live gains (control/gains.py) ------------------------------------------------------
+    def set_gains(self, **changes) -> Gains:
+        """Check a (partial) set of gains against the closed loop and ramp to it over 1 s.
+        Raises UnstableGains (a ValueError naming the speed and eigenvalue) and changes nothing."""
+        g = self.geometry
+        target = self.gain_schedule.target.replace(**changes)
+        check_stable(target, g.omega_rps, g.l_m, g.l_f_m)
+        self.gain_schedule.set_target(target)
+        return target
+
+    def reset_gains(self) -> Gains:
+        self.gain_schedule.set_target(self.gain_schedule.default)
+        return self.gain_schedule.default
+
+    def _apply_gains(self, gains: Gains) -> None:
+        g = self.geometry
+        self.k_xi = standstill.k_xi_for_dcm_pole(g.omega_rps, gains.standstill_pole)
+        self.lambdas = gains.locomotion_poles
+        self.envelope.set_gains(gains.locomotion_poles, gains.envelope_margin * g.outrigger_rad)
+        if hasattr(self, "vef"):
+            self.vef.k_dob_per_s, self.vef.k_vef_per_s = gains.k_dob, gains.k_vef
+        self._applied_gains = gains
+
     # -- one control tick ------------------------------------------------------------------
     def step(self, s: Sensors, remote: RemoteCommand, dt_s: float, support_requested: bool = False) -> Commands:
         g, c = self.geometry, self.config
+        gains_now = self.gain_schedule.step(dt_s)
+        if gains_now is not self._applied_gains:
+            self._apply_gains(gains_now)
         roll, pitch, _ = roll_pitch_yaw(s.imu_quat_wxyz)
         roll_rate, yaw_rate = euler_rates(roll, pitch, s.imu_gyro_rps)
         p1y, p1y_dot = standstill.p1y_from_roll(roll, roll_rate, g.l_eq_m)
@@ -201,7 +231,7 @@ class Controller:
         env = self.envelope
         if mode == LOCOMOTION:
             v_ox_gain = min(max(v_ox, 0.0), self.v_limit_mps)
-            gains = locomotion.running_gains(g.omega_rps, v_ox_gain, g.l_m, g.l_f_m, c.balance.lambda1, c.balance.lambda2)
+            gains = locomotion.running_gains(g.omega_rps, v_ox_gain, g.l_m, g.l_f_m, *self.lambdas)
             v_byd_vef = None
             if c.vef_enabled:
                 model_dot = v_by_model_dot(g.omega_rps, p1y, self._p1yd_applied, v_ox, g.l_m, v_ry)

@@ -223,6 +223,13 @@ class Envelope:
         self.p1yd_m = 0.0
         self.status = EnvelopeStatus(self.roll_budget_rad, self.front_steer_max_rad)
 
+    def set_gains(self, poles: tuple[float, float], roll_budget_rad: float) -> None:
+        """Live tuning (control/gains.py): the locomotion poles and the roll budget."""
+        self.lambda1, self.lambda2 = poles
+        self.roll_budget_rad = roll_budget_rad
+        self.p1y_limit_m = self.l_eq * math.sin(roll_budget_rad)
+        self.status.roll_budget_rad = roll_budget_rad
+
     def limit_p1yd(self, p1yd_m: float) -> float:
         """At standstill P1y settles at P1yd: |P1yd| within the budget (Eq. (u_DCM) with the feed-forward)."""
         return clip(p1yd_m, -self.p1y_limit_m, self.p1y_limit_m)

@@ -17,7 +17,7 @@ from pydantic import BaseModel, Field
 
 from server.bridge import ZenohBridge
 from server.guard import LOOPBACK_NAMES, RATE_PER_S, LoopbackGuard
-from twin.commands import EmptyCommand, PushCommand, RemoteCommand, ResetCommand, RiderCommand, SupportCommand, error_text
+from twin.commands import EmptyCommand, GainsCommand, PushCommand, RemoteCommand, ResetCommand, RiderCommand, SupportCommand, error_text
 from control.config import DriveConfig, GaitConfig
 from twin.contract import state_schema
 from twin.limits import LEAN_RANGE_RAD, P1YD_RANGE_M, PUSH_DURATION_RANGE_S, PUSH_FORCE_MAX_N, UNIT_RANGE, WATCHDOG_S
@@ -297,6 +297,32 @@ def create_app(bridge: ZenohBridge, token: str | None = None, host: str | None =
             pass
         finally:
             task.cancel()
+
+    class GainsAccepted(BaseModel):
+        accepted: bool = True
+        gains: dict
+
+    def _gains(payload: dict) -> GainsAccepted:
+        require_online()
+        answer = bridge.ask(topics.gains, payload)
+        if answer is None:
+            raise HTTPException(503, "twin offline: no answer to the gains request")
+        if not answer.get("accepted"):
+            err = str(answer.get("error"))
+            return JSONResponse(status_code=422, content={"detail": err, "errors": [{"loc": ["body"], "msg": err, "type": "unstable_gains"}]})
+        return GainsAccepted(gains=answer["gains"])
+
+    @app.post("/api/gains", response_model=GainsAccepted, tags=["gains"], dependencies=guarded, responses=_WRITE)
+    def gains(cmd: GainsCommand) -> GainsAccepted:
+        """Tune live: any of `locomotion_poles` [l1, l2], `k_dob`, `k_vef`, `standstill_pole`, `envelope_margin`.
+        Refused (422, naming the speed and the eigenvalue) unless the closed loop of Eq. (state_eq_run)
+        with the VEF loop is stable at every speed in 0-2.2 m/s; accepted gains ramp in over 1 s."""
+        return _gains(cmd.changes())
+
+    @app.post("/api/gains/reset", response_model=GainsAccepted, tags=["gains"], dependencies=guarded, responses=_WRITE)
+    def gains_reset(cmd: EmptyCommand) -> GainsAccepted:
+        """Back to the configured gains (body `{}`)."""
+        return _gains({"reset": True})
 
     if STATIC_DIR.is_dir():
         app.mount("/static", StaticFiles(directory=STATIC_DIR), name="static")

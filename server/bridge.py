@@ -123,6 +123,18 @@ class ZenohBridge:
             raise ConnectionError("no Zenoh session to the twin yet")
         self.session.put(key, encode(payload))
 
+    def ask(self, key: str, payload: dict, timeout_s: float = 2.0) -> dict | None:
+        """A Zenoh query with a JSON payload; the first reply's JSON, or None if nobody answered."""
+        if self.session is None:
+            return None
+        try:
+            for reply in self.session.get(key, payload=encode(payload), timeout=timeout_s):
+                if reply.ok is not None:
+                    return json.loads(reply.ok.payload.to_bytes())
+        except Exception:
+            return None
+        return None
+
     def close(self) -> None:
         for s in self._subs:
             try:

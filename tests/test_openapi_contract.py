@@ -11,6 +11,7 @@ import sys
 from pathlib import Path
 
 FUZZ_SECONDS = 60
+CONFIG = Path(__file__).with_name("schemathesis.toml")  # one documented exception: POST /api/gains
 
 
 def _schemathesis() -> str:
@@ -35,7 +36,7 @@ def test_schemathesis_with_all_checks_finds_nothing(service, tmp_path):
     assert exe, "schemathesis is a test dependency (pyproject [test])"
     t_before = service.state()["t"]
     r = subprocess.run(
-        [exe, "run", service.base + "/openapi.json", "--checks", "all", "--max-time", str(FUZZ_SECONDS),
+        [exe, "--config-file", str(CONFIG), "run", service.base + "/openapi.json", "--checks", "all", "--max-time", str(FUZZ_SECONDS),
          "--workers", "1", "--seed", "14", "--no-color", "--report", "junit", "--report-dir", str(tmp_path)],
         capture_output=True, text=True, timeout=FUZZ_SECONDS + 120, cwd=tmp_path,
     )

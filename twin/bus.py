@@ -44,6 +44,15 @@ class Topics:
         return f"{self.prefix}/cmd/sim"
 
     @property
+    def cmd_gains(self) -> str:
+        return f"{self.prefix}/cmd/gains"
+
+    @property
+    def gains(self) -> str:
+        """Queryable: a gains request answered with the gains or the reason they were refused."""
+        return f"{self.prefix}/gains"
+
+    @property
     def cmd_any(self) -> str:
         return f"{self.prefix}/cmd/**"
 

@@ -88,6 +88,23 @@ class SupportCommand(_Command):
     enabled: StrictBool = True
 
 
+GAIN_RANGE = (-100.0, 100.0)  # wide on purpose: stability, not a range, decides (control/gains.py)
+
+
+class GainsCommand(_Command):
+    """koraidon/cmd/gains and POST /api/gains: any subset of the tunable gains (control/gains.py)."""
+
+    locomotion_poles: Optional[Annotated[list[Number(*GAIN_RANGE, "a pole, 1/s")], Field(min_length=2, max_length=2)]] = Field(
+        default=None, description="[lambda1, lambda2] of Eq. (K_P), 1/s")
+    k_dob: Optional[Number(*GAIN_RANGE, "K_DOB of Eq. (V_by_DOB), 1/s")] = None
+    k_vef: Optional[Number(*GAIN_RANGE, "K_VEF, 1/s")] = None
+    standstill_pole: Optional[Number(*GAIN_RANGE, "the DCM pole of Eq. (u_DCM), 1/s")] = None
+    envelope_margin: Optional[Number(0.0, 1.0, "roll budget / outrigger angle")] = None
+
+    def changes(self) -> dict:
+        return {k: v for k, v in self.model_dump(exclude={"schema_"}).items() if v is not None}
+
+
 class SimCommand(_Command):
     """koraidon/cmd/sim: one action with its fields."""
 

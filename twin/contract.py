@@ -20,7 +20,7 @@ from pydantic import BaseModel, ConfigDict, Field
 from control.mode import MODES
 from twin.commands import EmptyCommand, PushCommand, RemoteCommand, ResetCommand, RiderCommand, SupportCommand
 
-STATE_SCHEMA_VERSION = 3  # 2: envelope, fallen, mode 'fallen'; 3: v_ox_est_mps
+STATE_SCHEMA_VERSION = 4  # 2: envelope, fallen, mode 'fallen'; 3: v_ox_est_mps; 4: gains
 
 
 class _Part(BaseModel):
@@ -49,6 +49,16 @@ class EnvelopeStatus(_Part):
     predicted_yaw_rate_rps: float
 
 
+class GainsState(_Part):
+    """The gains in effect (during a 1 s ramp, between the old and the new ones; control/gains.py)."""
+
+    locomotion_poles: list[float] = Field(min_length=2, max_length=2)
+    k_dob: float
+    k_vef: float
+    standstill_pole: float
+    envelope_margin: float
+
+
 class RiderState(_Part):
     present: bool
     lean_rad: float = Field(description="the rider's lean joint (truth)")
@@ -72,7 +82,7 @@ class Base(_Part):
 class State(_Part):
     """`koraidon/state`: SI units in the names; x forward, y left, z up; roll positive about +x."""
 
-    schema_: Literal[3] = Field(alias="schema")
+    schema_: Literal[4] = Field(alias="schema")
     t: float = Field(description="simulated time, s")
     seq: int
     mode: Literal[MODES]  # type: ignore[valid-type]
@@ -98,6 +108,7 @@ class State(_Part):
     limbs: dict[Literal["LF", "RF", "LH", "RH"], Limb]
     neck: Neck
     envelope: EnvelopeStatus
+    gains: GainsState
     fallen: bool
     outrigger_contact: bool
     outrigger_events: int = Field(ge=0)

@@ -30,7 +30,8 @@ from pydantic import ValidationError
 
 from twin.bus import DEFAULT_ENDPOINT, DEFAULT_PREFIX, STATE_RATE_HZ, Topics, encode, zenoh_config
 from twin.contract import state_schema
-from twin.commands import SCHEMA_VERSION, RemoteCommand, RiderCommand, SimCommand, error_text
+from twin.commands import SCHEMA_VERSION, GainsCommand, RemoteCommand, RiderCommand, SimCommand, error_text
+from control.gains import check_stable
 from twin.limits import COMMAND_MAX_BYTES, WATCHDOG_S
 from twin.model_export import export_model
 from twin.twin import Twin
@@ -104,12 +105,17 @@ class TwinService:
         self._queryable = self.session.declare_queryable(self.topics.model, self._on_model_query)
         self._schema_payload = encode(state_schema())
         self._schema_queryable = self.session.declare_queryable(self.topics.schema, self._on_schema_query)
+        self._gains_queryable = self.session.declare_queryable(self.topics.gains, self._on_gains_query)
         self._token = self.session.liveliness().declare_token(self.topics.alive_twin)
         self.stats = {"published": 0, "late_ticks": 0, "rejected": 0, "rtf": 0.0, "superseded": 0, "dropped_keys": 0}
 
     # -- twin -----------------------------------------------------------------------------
     def _build_twin(self, rider: bool) -> None:
+        old = getattr(self, "twin", None)
         self.twin = Twin(rider=rider, vef=self.vef, terrain=self.terrain, seed=self.seed)
+        if old is not None:  # tuned gains survive a switch to or from the riderless robot
+            sched = self.twin.controller.gain_schedule
+            sched.start = sched.target = sched.current = old.controller.gain_schedule.target
         self._model_payload = encode(export_model(self.twin.model))
 
     # -- Zenoh callbacks: never block, never call Zenoh (shared/notes/PITFALLS.md) ----------
@@ -128,6 +134,30 @@ class TwinService:
 
     def _on_schema_query(self, query) -> None:
         query.reply(self.topics.schema, self._schema_payload)
+
+    def _on_gains_query(self, query) -> None:
+        """A gains request that wants an answer (POST /api/gains): checked here, applied by the loop."""
+        raw = query.payload.to_bytes() if query.payload is not None else b"{}"
+        try:
+            if len(raw) > COMMAND_MAX_BYTES:
+                raise ValueError(f"payload of {len(raw)} bytes exceeds {COMMAND_MAX_BYTES}")
+            data = json.loads(raw)
+            ctrl = self.twin.controller
+            if data == {"reset": True}:
+                target = ctrl.gain_schedule.default
+            else:
+                target = ctrl.gain_schedule.target.replace(**GainsCommand.model_validate(data).changes())
+                g = ctrl.geometry
+                check_stable(target, g.omega_rps, g.l_m, g.l_f_m)
+        except ValidationError as exc:
+            query.reply(self.topics.gains, encode({"accepted": False, "error": error_text(exc)}))
+            return
+        except ValueError as exc:  # UnstableGains, malformed JSON
+            query.reply(self.topics.gains, encode({"accepted": False, "error": str(exc)}))
+            return
+        with self._pending_lock:
+            self._pending[self.topics.cmd_gains] = (raw, time.monotonic())
+        query.reply(self.topics.gains, encode({"accepted": True, "gains": target.as_dict()}))
 
     # -- events ---------------------------------------------------------------------------
     def event(self, kind: str, **fields) -> None:
@@ -171,6 +201,9 @@ class TwinService:
                 self._last_active["remote"] = received if active else None
             elif key == self.topics.cmd_sim:
                 self._sim(SimCommand.model_validate(data))
+            elif key == self.topics.cmd_gains:
+                gains = self.twin.reset_gains() if data == {"reset": True} else self.twin.set_gains(**GainsCommand.model_validate(data).changes())
+                self.event("gains", gains=gains)
             else:
                 return self._reject(key, "unknown command topic")
         except ValidationError as exc:
@@ -275,7 +308,7 @@ class TwinService:
                 rtf_sim = self.twin.data.time
 
     def close(self) -> None:
-        for handle in (self._token, self._queryable, self._schema_queryable, self._sub, self._pub_state, self._pub_events):
+        for handle in (self._token, self._queryable, self._schema_queryable, self._gains_queryable, self._sub, self._pub_state, self._pub_events):
             try:
                 handle.undeclare()
             except Exception:  # already gone at interpreter exit

@@ -58,6 +58,7 @@ def build_state(tw) -> dict:
             "predicted_roll_rad": env.predicted_roll_rad,
             "predicted_yaw_rate_rps": env.predicted_yaw_rate_rps,
         },
+        "gains": tw.controller.gain_schedule.current.as_dict(),
         "fallen": t["mode"] == "fallen",
         "outrigger_contact": tw.outrigger_contact,
         "outrigger_events": int(tw.outrigger_events),

@@ -173,6 +173,15 @@ class Twin:
             raise ValueError("the wireless controller drives the riderless robot only (rider present)")
         self.remote = RemoteCommand(p, thr, st, enabled)
 
+    def set_gains(self, **changes) -> dict:
+        """Tune the controller live (control/gains.py): any of locomotion_poles, k_dob, k_vef,
+        standstill_pole, envelope_margin. ValueError (naming the speed and the eigenvalue) if the
+        closed loop would not be stable; nothing changes then. Returns the gains it ramps to."""
+        return self.controller.set_gains(**changes).as_dict()
+
+    def reset_gains(self) -> dict:
+        return self.controller.reset_gains().as_dict()
+
     def set_support(self, requested: bool) -> None:
         """Ask for the support posture (limbs to the ground) for mounting or dismounting."""
         if not isinstance(requested, bool):

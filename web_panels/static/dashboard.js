@@ -231,6 +231,28 @@ $("with-rider").onclick = () => post("/api/sim/reset", { rider: true });
 $("riderless").onclick = () => post("/api/sim/reset", { rider: false });
 $("support").onclick = () => post("/api/sim/support", { enabled: !ui.support });
 
+// ---- gains (live tuning: POST /api/gains, checked for stability by the twin) ----------------
+const GAIN_FIELDS = { "g-l1": ["locomotion_poles", 0], "g-l2": ["locomotion_poles", 1], "g-kdob": ["k_dob"],
+  "g-kvef": ["k_vef"], "g-pole": ["standstill_pole"], "g-margin": ["envelope_margin"] };
+let gainsShown = null;
+function showGains(g) {
+  if (!g) return;
+  const key = JSON.stringify(g);
+  $("gains-now").textContent = `in effect: λ ${g.locomotion_poles.map((x) => x.toFixed(2)).join(", ")} · K_DOB ${g.k_dob.toFixed(2)} · K_VEF ${g.k_vef.toFixed(2)} · pole ${g.standstill_pole.toFixed(2)} · margin ${g.envelope_margin.toFixed(2)}`;
+  if (gainsShown === null) {  // fill the form once; afterwards it is the user's
+    for (const [id, [name, i]] of Object.entries(GAIN_FIELDS)) $(id).value = i === undefined ? g[name] : g[name][i];
+  }
+  gainsShown = key;
+}
+$("gains-form").addEventListener("submit", async (e) => {
+  e.preventDefault();
+  const v = (id) => parseFloat($(id).value);
+  await post("/api/gains", { locomotion_poles: [v("g-l1"), v("g-l2")], k_dob: v("g-kdob"), k_vef: v("g-kvef"),
+    standstill_pole: v("g-pole"), envelope_margin: v("g-margin") });
+});
+// Defaults: the form refills from the state once the 1 s ramp is over.
+$("gains-reset").onclick = async () => { if (await post("/api/gains/reset", {})) setTimeout(() => { gainsShown = null; }, 1200); };
+
 // ---- plots ---------------------------------------------------------------------------------
 const buf = { t: [], roll: [], dr: [], vox: [], tau: [], stance: [] };
 function plot(id, title, series, yRange) {
@@ -315,6 +337,7 @@ function showState(s) {
   $("s-p1y").textContent = fmt(s.p1y_m, 3, "m");
   $("s-out").textContent = `${s.outrigger_events}${s.outrigger_contact ? " (touching)" : ""}`;
   OUTRIGGER_RAD = s.outrigger_limit_rad;
+  showGains(s.gains);
   const bar = $("margin-bar"), frac = Math.min(1, Math.abs(s.roll_rad) / OUTRIGGER_RAD);
   bar.style.width = `${(100 * frac).toFixed(1)}%`;
   bar.className = s.outrigger_contact ? "contact" : frac > 0.6 ? "warn" : "";
