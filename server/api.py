@@ -38,13 +38,14 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--endpoint", default=DEFAULT_ENDPOINT, help="the twin's Zenoh endpoint")
     p.add_argument("--prefix", default=DEFAULT_PREFIX)
     p.add_argument("--token", default=None, help=f"required on command endpoints and the WebSocket (or ${TOKEN_ENV})")
+    p.add_argument("--record", default=None, metavar="DIR", help="record to DIR/koraidon-<UTC>.mcap from the start")
     args = p.parse_args(argv)
     token = resolve_token(args.host, args.token)
     from server.app import create_app
     from server.bridge import ZenohBridge
 
     bridge = ZenohBridge(args.endpoint, args.prefix)
-    app = create_app(bridge, token, host=args.host)
+    app = create_app(bridge, token, host=args.host, record_dir=args.record)
     print(f"api: http://{args.host}:{args.port}  (docs: /docs)", flush=True)
     try:
         uvicorn.run(app, host=args.host, port=args.port, log_level="warning", ws="websockets-sansio")

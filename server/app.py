@@ -5,6 +5,8 @@ from __future__ import annotations
 import asyncio
 import hmac
 import json
+import threading
+import time
 from pathlib import Path
 from urllib.parse import urlsplit
 from typing import Annotated, Literal, Optional
@@ -16,12 +18,14 @@ from fastapi.staticfiles import StaticFiles
 from pydantic import BaseModel, Field
 
 from server.bridge import ZenohBridge
+from server.recorder import Recorder
 from server.guard import LOOPBACK_NAMES, RATE_PER_S, LoopbackGuard
 from twin.commands import EmptyCommand, GainsCommand, PushCommand, RemoteCommand, ResetCommand, RiderCommand, SupportCommand, error_text
 from control.config import DriveConfig, GaitConfig
 from twin.contract import state_schema
 from twin.limits import LEAN_RANGE_RAD, P1YD_RANGE_M, PUSH_DURATION_RANGE_S, PUSH_FORCE_MAX_N, UNIT_RANGE, WATCHDOG_S
 
+DEFAULT_RECORD_DIR = "recordings"
 WS_SUBPROTOCOL = "koraidon"
 WS_TOKEN_PREFIX = "koraidon.token."
 STATIC_DIR = Path(__file__).resolve().parents[1] / "web_panels" / "static"
@@ -51,6 +55,7 @@ class Health(BaseModel):
     viewer_url: Optional[str] = None
     paused: Optional[bool] = None
     rider_present: Optional[bool] = None
+    replay: bool = False  # the state comes from twin-replay (a recording), not a live twin
 
 
 class ErrorBody(BaseModel):
@@ -110,7 +115,8 @@ class Limits(BaseModel):
     remote_speed_max_mps: float = Field(DriveConfig().remote_speed_max_mps, description="the remote's throttle 1.0")
 
 
-def create_app(bridge: ZenohBridge, token: str | None = None, host: str | None = None) -> FastAPI:
+def create_app(bridge: ZenohBridge, token: str | None = None, host: str | None = None,
+               record_dir: str | None = None) -> FastAPI:
     """The API. `host`: the address it is bound to, allowed as a Host header beside loopback (server/guard.py)."""
     app = FastAPI(
         title="Koraidon twin API",
@@ -157,6 +163,7 @@ def create_app(bridge: ZenohBridge, token: str | None = None, host: str | None =
             viewer_url=loopback_http_url(bridge.viewer_url()),
             paused=state.get("paused") if state else None,
             rider_present=state["rider"]["present"] if state else None,
+            replay=bool(state.get("replay")) if state else False,
         )
 
     @app.get("/api/state", tags=["status"], dependencies=guarded, responses={**_GUARD, **_doc(503, "the twin is offline")})
@@ -323,6 +330,47 @@ def create_app(bridge: ZenohBridge, token: str | None = None, host: str | None =
     def gains_reset(cmd: EmptyCommand) -> GainsAccepted:
         """Back to the configured gains (body `{}`)."""
         return _gains({"reset": True})
+
+    recorder = Recorder(lambda: bridge.session, topics, record_dir or DEFAULT_RECORD_DIR)
+    app.state.recorder = recorder
+
+    class RecordStatus(BaseModel):
+        recording: bool
+        file: Optional[str]
+        bytes: int
+        files: list[str]
+        messages: int
+        directory: str
+
+    @app.post("/api/record/start", response_model=RecordStatus, tags=["record"], dependencies=guarded, responses=_WRITE)
+    def record_start(cmd: EmptyCommand) -> RecordStatus:
+        """Record to MCAP in the service's --record directory (default ./recordings): state, commands, events, model."""
+        require_online()
+        return RecordStatus(**recorder.start())
+
+    @app.post("/api/record/stop", response_model=RecordStatus, tags=["record"], dependencies=guarded, responses=_WRITE)
+    def record_stop(cmd: EmptyCommand) -> RecordStatus:
+        """Stop; the file gets the run's input trace (re-simulate it with `twin-scenario replay FILE.mcap`)."""
+        return RecordStatus(**recorder.stop())
+
+    @app.get("/api/record", response_model=RecordStatus, tags=["record"], dependencies=guarded, responses=_GUARD)
+    def record_status() -> RecordStatus:
+        return RecordStatus(**recorder.status())
+
+    if record_dir is not None:
+        @app.on_event("startup")
+        def _record_from_the_start() -> None:
+            def later():  # the twin may still be starting
+                for _ in range(300):
+                    if bridge.online():
+                        recorder.start()
+                        return
+                    time.sleep(0.1)
+            threading.Thread(target=later, daemon=True).start()
+
+    @app.on_event("shutdown")
+    def _finish_recording() -> None:
+        recorder.close()
 
     if STATIC_DIR.is_dir():
         app.mount("/static", StaticFiles(directory=STATIC_DIR), name="static")

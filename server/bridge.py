@@ -118,10 +118,11 @@ class ZenohBridge:
         return None
 
     # -- commands -------------------------------------------------------------------------
-    def put(self, key: str, payload: dict) -> None:
+    def put(self, key: str, payload: dict, source: str = "rest") -> None:
+        """Publish a command; the attachment tells the twin (and recordings) where it came from."""
         if self.session is None:
             raise ConnectionError("no Zenoh session to the twin yet")
-        self.session.put(key, encode(payload))
+        self.session.put(key, encode(payload), attachment=source.encode())
 
     def ask(self, key: str, payload: dict, timeout_s: float = 2.0) -> dict | None:
         """A Zenoh query with a JSON payload; the first reply's JSON, or None if nobody answered."""

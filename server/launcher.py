@@ -177,6 +177,8 @@ def build_children(args) -> list[Child]:
     if args.riderless:
         twin.append("--riderless")
     api = [py, "-m", "server.api", "--host", args.host, "--port", str(args.port), "--endpoint", args.endpoint, "--prefix", args.prefix]
+    if getattr(args, "record", None):
+        api += ["--record", os.path.abspath(args.record)]
     children = [Child("twin", twin), Child("api", api)]
     if not args.no_viewer and importlib.util.find_spec("web_panels.viewer") is not None:
         viewer = [py, "-m", "web_panels.viewer", "--host", args.viewer_host, "--port", str(args.viewer_port),

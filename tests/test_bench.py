@@ -6,7 +6,7 @@ import json
 
 import pytest
 
-from bench import campaign, latency, load, loop, memory, flood
+from bench import campaign, flood, latency, load, loop, memory, recording
 from bench.common import RESULTS
 
 
@@ -63,3 +63,10 @@ def test_flood_benchmark_compares_real_time_under_a_1000_per_second_flood_with_r
     assert data["zenoh_rate_hz"] > 500
     assert data["rtf_ratio_flood_over_rest"] == pytest.approx(res["rtf_under_flood"] / res["rtf_at_rest"], rel=1e-9)
     assert data["rest_status_counts"].get("429", 0) > 0 and data["throttle_after_flood"] == 0.0
+
+
+def test_recording_benchmark_compares_real_time_with_and_without_recording():
+    res = recording.run(short=True)
+    data = _result("recording")
+    assert data["rtf_ratio_recording_over_not"] == pytest.approx(res["rtf_recording"] / res["rtf_without_recording"], rel=1e-9)
+    assert data["messages"] > 100 * data["seconds_each"] * 0.9 and data["file_bytes"] > 0

@@ -53,6 +53,16 @@ class Topics:
         return f"{self.prefix}/gains"
 
     @property
+    def trace(self) -> str:
+        """Queryable: the input trace of the running plant (twin/campaign/trace.py format)."""
+        return f"{self.prefix}/trace"
+
+    @property
+    def accepted(self) -> str:
+        """Every command the twin applied, with its tick, simulated time and source."""
+        return f"{self.prefix}/accepted"
+
+    @property
     def cmd_any(self) -> str:
         return f"{self.prefix}/cmd/**"
 

@@ -20,7 +20,7 @@ from pydantic import BaseModel, ConfigDict, Field
 from control.mode import MODES
 from twin.commands import EmptyCommand, PushCommand, RemoteCommand, ResetCommand, RiderCommand, SupportCommand
 
-STATE_SCHEMA_VERSION = 4  # 2: envelope, fallen, mode 'fallen'; 3: v_ox_est_mps; 4: gains
+STATE_SCHEMA_VERSION = 5  # 2: envelope, fallen, mode 'fallen'; 3: v_ox_est_mps; 4: gains; 5: replay
 
 
 class _Part(BaseModel):
@@ -82,7 +82,7 @@ class Base(_Part):
 class State(_Part):
     """`koraidon/state`: SI units in the names; x forward, y left, z up; roll positive about +x."""
 
-    schema_: Literal[4] = Field(alias="schema")
+    schema_: Literal[5] = Field(alias="schema")
     t: float = Field(description="simulated time, s")
     seq: int
     mode: Literal[MODES]  # type: ignore[valid-type]
@@ -123,6 +123,7 @@ class State(_Part):
     speed: float | None = None
     rtf: float | None = None
     wall_time: float | None = None
+    replay: bool | None = Field(None, description="true when twin-replay publishes a recording")
 
 
 def state_schema() -> dict:

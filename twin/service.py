@@ -29,6 +29,7 @@ import zenoh
 from pydantic import ValidationError
 
 from twin.bus import DEFAULT_ENDPOINT, DEFAULT_PREFIX, STATE_RATE_HZ, Topics, encode, zenoh_config
+from twin.campaign.trace import TICK_S, InputTrace, Plant
 from twin.contract import state_schema
 from twin.commands import SCHEMA_VERSION, GainsCommand, RemoteCommand, RiderCommand, SimCommand, error_text
 from control.gains import check_stable
@@ -42,6 +43,18 @@ WATCHDOG_BRAKE = -0.5  # grip push while the watchdog stops a riding robot
 PENDING_KEYS_MAX = 16  # distinct command keys held between two ticks (there are three real ones)
 REJECTION_EVENTS_PER_S = 50.0
 REJECTION_LOGS_PER_S = 2.0
+
+
+def _source(sample) -> str:
+    """Who sent a command: the API tags its puts with a Zenoh attachment ("rest", "ws"); else "zenoh"."""
+    att = sample.attachment
+    if att is None:
+        return "zenoh"
+    try:
+        tag = att.to_bytes().decode()
+    except (UnicodeDecodeError, AttributeError):
+        return "zenoh"
+    return tag if tag in ("rest", "ws", "scenario") else "zenoh"
 
 
 class RateBudget:
@@ -91,7 +104,7 @@ class TwinService:
         self.paused = False
         # Bounded: per key (channel) only the latest command since the last tick is kept, so a
         # flood costs a dict store per message, never a backlog (issue 14, floods).
-        self._pending: dict[str, tuple[bytes, float]] = {}
+        self._pending: dict[str, tuple[bytes, float, str]] = {}
         self._pending_lock = threading.Lock()
         self._log_budget = RateBudget(REJECTION_LOGS_PER_S)
         self._event_budget = RateBudget(REJECTION_EVENTS_PER_S)
@@ -106,6 +119,8 @@ class TwinService:
         self._schema_payload = encode(state_schema())
         self._schema_queryable = self.session.declare_queryable(self.topics.schema, self._on_schema_query)
         self._gains_queryable = self.session.declare_queryable(self.topics.gains, self._on_gains_query)
+        self._trace_queryable = self.session.declare_queryable(self.topics.trace, self._on_trace_query)
+        self._pub_accepted = self.session.declare_publisher(self.topics.accepted)
         self._token = self.session.liveliness().declare_token(self.topics.alive_twin)
         self.stats = {"published": 0, "late_ticks": 0, "rejected": 0, "rtf": 0.0, "superseded": 0, "dropped_keys": 0}
 
@@ -113,6 +128,11 @@ class TwinService:
     def _build_twin(self, rider: bool) -> None:
         old = getattr(self, "twin", None)
         self.twin = Twin(rider=rider, vef=self.vef, terrain=self.terrain, seed=self.seed)
+        # The input trace of this plant (twin/campaign/trace.py): every command the twin applied,
+        # at the tick it applied it, so that any run (and any recording) can be re-simulated.
+        self.trace = InputTrace(Plant(rider=rider, terrain=self.terrain, seed=self.seed, vef=self.vef), 0.0,
+                                meta={"source": "service"})
+        self.tick = 0
         if old is not None:  # tuned gains survive a switch to or from the riderless robot
             sched = self.twin.controller.gain_schedule
             sched.start = sched.target = sched.current = old.controller.gain_schedule.target
@@ -127,7 +147,7 @@ class TwinService:
             elif len(self._pending) >= PENDING_KEYS_MAX:
                 self.stats["dropped_keys"] += 1  # a flood of made-up keys: bounded too
                 return
-            self._pending[key] = (sample.payload.to_bytes(), time.monotonic())
+            self._pending[key] = (sample.payload.to_bytes(), time.monotonic(), _source(sample))
 
     def _on_model_query(self, query) -> None:
         query.reply(self.topics.model, self._model_payload)
@@ -156,8 +176,20 @@ class TwinService:
             query.reply(self.topics.gains, encode({"accepted": False, "error": str(exc)}))
             return
         with self._pending_lock:
-            self._pending[self.topics.cmd_gains] = (raw, time.monotonic())
+            self._pending[self.topics.cmd_gains] = (raw, time.monotonic(), "rest")
         query.reply(self.topics.gains, encode({"accepted": True, "gains": target.as_dict()}))
+
+    def _on_trace_query(self, query) -> None:
+        """The input trace so far (a recording stores it; `twin-scenario replay` re-simulates it)."""
+        doc = self.trace.to_json()
+        doc["duration_s"] = self.tick * TICK_S
+        query.reply(self.topics.trace, encode(doc))
+
+    def _applied(self, channel: str, payload: dict, source: str) -> None:
+        """A command the twin applied: into the input trace, and on `<prefix>/accepted` with its source."""
+        self.trace.record(self.tick, channel, payload)
+        self._pub_accepted.put(encode({"schema": SCHEMA_VERSION, "tick": self.tick, "t": float(self.twin.data.time),
+                                       "channel": channel, "payload": payload, "source": source}))
 
     # -- events ---------------------------------------------------------------------------
     def event(self, kind: str, **fields) -> None:
@@ -178,7 +210,7 @@ class TwinService:
             self.event("rejected", topic=key, reason=reason, **({"suppressed_before": skipped} if skipped else {}))
 
     # -- commands -------------------------------------------------------------------------
-    def _handle(self, key: str, raw: bytes, received: float) -> None:
+    def _handle(self, key: str, raw: bytes, received: float, source: str = "zenoh") -> None:
         if len(raw) > COMMAND_MAX_BYTES:
             return self._reject(key, f"payload of {len(raw)} bytes exceeds {COMMAND_MAX_BYTES}")
         try:
@@ -191,18 +223,22 @@ class TwinService:
             if key == self.topics.cmd_rider:
                 cmd = RiderCommand.model_validate(data)
                 self.twin.set_rider(lean_rad=cmd.lean_rad, throttle=cmd.throttle, steer=cmd.steer)
+                self._applied("rider", {"lean_rad": cmd.lean_rad, "throttle": cmd.throttle, "steer": cmd.steer}, source)
                 active = bool(cmd.lean_rad or cmd.throttle or cmd.steer)
                 self._last_active["rider"] = received if active else None
                 self._safe_stop = False
             elif key == self.topics.cmd_remote:
                 cmd = RemoteCommand.model_validate(data)
                 self.twin.set_remote(p1yd_m=cmd.p1yd_m, throttle=cmd.throttle, steer=cmd.steer, enabled=cmd.enabled)
+                self._applied("remote", {"p1yd_m": cmd.p1yd_m, "throttle": cmd.throttle, "steer": cmd.steer, "enabled": cmd.enabled}, source)
                 active = bool(cmd.p1yd_m or cmd.throttle or cmd.steer)
                 self._last_active["remote"] = received if active else None
             elif key == self.topics.cmd_sim:
-                self._sim(SimCommand.model_validate(data))
+                self._sim(SimCommand.model_validate(data), source)
             elif key == self.topics.cmd_gains:
-                gains = self.twin.reset_gains() if data == {"reset": True} else self.twin.set_gains(**GainsCommand.model_validate(data).changes())
+                changes = None if data == {"reset": True} else GainsCommand.model_validate(data).changes()
+                gains = self.twin.reset_gains() if changes is None else self.twin.set_gains(**changes)
+                self._applied("gains", {"reset": True} if changes is None else changes, source)
                 self.event("gains", gains=gains)
             else:
                 return self._reject(key, "unknown command topic")
@@ -211,12 +247,13 @@ class TwinService:
         except ValueError as exc:
             return self._reject(key, str(exc))
 
-    def _sim(self, cmd: SimCommand) -> None:
+    def _sim(self, cmd: SimCommand, source: str = "zenoh") -> None:
         if cmd.action == "reset":
             if cmd.rider is not None and cmd.rider != self.twin.rider_present:
-                self._build_twin(cmd.rider)
+                self._build_twin(cmd.rider)  # a new plant: a new input trace
             else:
                 self.twin.reset()
+                self._applied("reset", {}, source)
             self._last_active = {"rider": None, "remote": None}
             self._safe_stop = False
             self.event("reset", rider=self.twin.rider_present)
@@ -229,10 +266,12 @@ class TwinService:
         elif cmd.action == "push":
             push = cmd.push()
             self.twin.push(push.force_n, push.duration_s)
+            self._applied("push", {"force_n": list(push.force_n), "duration_s": push.duration_s}, source)
             self.event("push", force_n=push.force_n, duration_s=push.duration_s)
         elif cmd.action == "support":
             enabled = True if cmd.enabled is None else cmd.enabled
             self.twin.set_support(enabled)
+            self._applied("support", {"requested": enabled}, source)
             self.event("support", enabled=enabled)
 
     def _watchdogs(self, now: float) -> None:
@@ -241,9 +280,12 @@ class TwinService:
                 self._last_active[source] = None
                 if source == "rider" and self.twin.rider_present:
                     self.twin.set_rider(0.0, 0.0, 0.0)
+                    self._applied("rider", {"lean_rad": 0.0, "throttle": 0.0, "steer": 0.0}, "watchdog")
                     self._safe_stop = True
                 elif source == "remote":
-                    self.twin.set_remote(0.0, 0.0, 0.0, enabled=self.twin.remote.enabled and not self.twin.rider_present)
+                    enabled = self.twin.remote.enabled and not self.twin.rider_present
+                    self.twin.set_remote(0.0, 0.0, 0.0, enabled=enabled)
+                    self._applied("remote", {"p1yd_m": 0.0, "throttle": 0.0, "steer": 0.0, "enabled": enabled}, "watchdog")
                 self.event("watchdog", source=source, reason=f"no {source} command for {self.watchdog_s:g} s: throttle, steer, lean and P1yd set to 0")
 
     def _brake_to_stop(self, state: dict) -> None:
@@ -251,7 +293,10 @@ class TwinService:
             self._safe_stop = False
             return
         moving = state["v_ox_mps"] > 0.05
-        self.twin.set_rider(0.0, WATCHDOG_BRAKE if moving else 0.0, 0.0)
+        throttle = WATCHDOG_BRAKE if moving else 0.0
+        if self.twin.rider_input.throttle != throttle or self.twin.rider_input.lean_rad or self.twin.rider_input.steer:
+            self.twin.set_rider(0.0, throttle, 0.0)
+            self._applied("rider", {"lean_rad": 0.0, "throttle": throttle, "steer": 0.0}, "watchdog")
         if not moving:
             self._safe_stop = False
 
@@ -276,15 +321,16 @@ class TwinService:
                 break
             with self._pending_lock:
                 pending, self._pending = self._pending, {}
-            for key, (raw, received) in pending.items():
+            for key, (raw, received, source) in pending.items():
                 try:
-                    self._handle(key, raw, received)
+                    self._handle(key, raw, received, source)
                 except Exception as exc:  # never let input stop the loop
                     log.exception("command handling failed")
                     self._reject(key, f"internal error: {exc}")
             self._watchdogs(now)
             if not self.paused:
                 state = self.twin.step(self.dt_s)
+                self.tick += 1
                 self._brake_to_stop(state)
             else:
                 state = self.twin.state()
@@ -308,7 +354,8 @@ class TwinService:
                 rtf_sim = self.twin.data.time
 
     def close(self) -> None:
-        for handle in (self._token, self._queryable, self._schema_queryable, self._gains_queryable, self._sub, self._pub_state, self._pub_events):
+        for handle in (self._token, self._queryable, self._schema_queryable, self._gains_queryable, self._trace_queryable,
+                       self._pub_accepted, self._sub, self._pub_state, self._pub_events):
             try:
                 handle.undeclare()
             except Exception:  # already gone at interpreter exit

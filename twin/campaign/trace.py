@@ -84,11 +84,28 @@ class InputTrace:
 
     @staticmethod
     def load(path: str | Path) -> "InputTrace":
+        """A trace file (JSON), or the input trace inside a service recording (.mcap, issue 11)."""
+        if str(path).endswith(".mcap"):
+            return InputTrace.from_json(_trace_in_recording(Path(path)))
         try:
             doc = json.loads(Path(path).read_text())
         except json.JSONDecodeError as e:
             raise ValueError(f"{path}: not JSON ({e})") from None
         return InputTrace.from_json(doc)
+
+
+def _trace_in_recording(path: Path) -> dict:
+    """The last `<prefix>/trace` message of an MCAP recording (written when the recording stops)."""
+    from mcap.reader import make_reader
+
+    doc = None
+    with open(path, "rb") as f:
+        for _, channel, message in make_reader(f).iter_messages():
+            if channel.topic.endswith("/trace"):
+                doc = json.loads(message.data)
+    if doc is None:
+        raise ValueError(f"{path}: no input trace in this recording (was it stopped cleanly?)")
+    return doc
 
 
 def apply(tw: Twin, channel: str, payload: dict) -> None:
@@ -103,6 +120,8 @@ def apply(tw: Twin, channel: str, payload: dict) -> None:
         tw.set_support(**payload)
     elif channel == "reset":
         tw.reset(**payload)
+    elif channel == "gains":
+        tw.reset_gains() if payload == {"reset": True} else tw.set_gains(**payload)
     else:
         raise ValueError(f"unknown command channel {channel!r}")
 

@@ -13,7 +13,13 @@ from twin.scenarios.plots import write_plots
 
 
 def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(prog="twin-scenario", description=__doc__)
+    argv = sys.argv[1:] if argv is None else argv
+    if argv[:1] == ["replay"]:  # twin-scenario replay TRACE: an input trace or a recording, re-simulated exactly
+        from twin.campaign.cli import main as campaign_main
+
+        return campaign_main(argv)
+    parser = argparse.ArgumentParser(prog="twin-scenario", description=__doc__ + "\n\n`twin-scenario replay TRACE [--fields ...]` "
+                                     "re-simulates an input trace or a recording (.mcap) exactly.")
     parser.add_argument("name", choices=sorted(SCENARIOS) + ["all"])
     parser.add_argument("--out", type=Path, default=Path("scenario-output"), help="folder for the PNG plots")
     parser.add_argument("--seed", type=int, default=0)

@@ -230,6 +230,23 @@ $("push-right").onclick = () => post("/api/sim/push", { force_n: [0, -pushForce(
 $("with-rider").onclick = () => post("/api/sim/reset", { rider: true });
 $("riderless").onclick = () => post("/api/sim/reset", { rider: false });
 $("support").onclick = () => post("/api/sim/support", { enabled: !ui.support });
+let recording = false;
+$("record").onclick = async () => { await post(recording ? "/api/record/stop" : "/api/record/start", {}); recordStatus(); };
+async function recordStatus() {
+  try {
+    const r = await fetch("/api/record", { headers: authHeaders() });
+    if (!r.ok) return;
+    const st = await r.json();
+    recording = st.recording;
+    $("record").textContent = recording ? "Stop recording" : "Record";
+    $("record").classList.toggle("active", recording);
+    if (st.file) {
+      const name = st.file.split("/").pop(), kib = (st.bytes / 1024).toFixed(0);
+      $("record-status").textContent = `${recording ? "recording" : "saved"} ${name} · ${kib} KiB · ${st.messages} messages`;
+    }
+  } catch (_) { /* the health badge says why */ }
+}
+setInterval(recordStatus, 1000);
 
 // ---- gains (live tuning: POST /api/gains, checked for stability by the twin) ----------------
 const GAIN_FIELDS = { "g-l1": ["locomotion_poles", 0], "g-l2": ["locomotion_poles", 1], "g-kdob": ["k_dob"],
@@ -319,7 +336,7 @@ function showState(s) {
   ui.latest = s; ui.lastMessage = performance.now();
   ui.paused = !!s.paused; ui.support = !!s.support;
   ui.riderPresent = s.rider.present;
-  $("mode").textContent = s.mode; $("gait").textContent = s.gait;
+  $("mode").textContent = s.replay ? `${s.mode} (replay)` : s.mode; $("gait").textContent = s.gait;
   $("mode").classList.toggle("alarm", s.mode === "fallen");
   $("fallen-banner").hidden = s.mode !== "fallen";
   if (s.mode === "fallen") $("fallen-why").textContent = `It rolled past its outriggers (φb ${fmt(s.roll_rad, 2, "rad")}).`;
