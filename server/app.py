@@ -5,6 +5,7 @@ from __future__ import annotations
 import asyncio
 import hmac
 import json
+import math
 import threading
 import time
 from pathlib import Path
@@ -13,12 +14,12 @@ from typing import Annotated, Literal, Optional
 
 from fastapi import Depends, FastAPI, HTTPException, Query, Request, WebSocket, WebSocketDisconnect
 from fastapi.exceptions import RequestValidationError
-from fastapi.responses import JSONResponse, RedirectResponse
+from fastapi.responses import JSONResponse, RedirectResponse, Response
 from fastapi.staticfiles import StaticFiles
 from pydantic import BaseModel, Field
 
 from server.bridge import ZenohBridge
-from server.recorder import Recorder
+from server.recorder import Recorder, window_mcap
 from server.guard import LOOPBACK_NAMES, RATE_PER_S, LoopbackGuard
 from twin.commands import EmptyCommand, GainsCommand, PushCommand, RemoteCommand, ResetCommand, RiderCommand, SupportCommand, error_text
 from control.config import DriveConfig, GaitConfig
@@ -26,6 +27,7 @@ from twin.contract import state_schema
 from twin.limits import LEAN_RANGE_RAD, P1YD_RANGE_M, PUSH_DURATION_RANGE_S, PUSH_FORCE_MAX_N, UNIT_RANGE, WATCHDOG_S
 
 DEFAULT_RECORD_DIR = "recordings"
+HISTORY_MAX_STATES = 20000  # per history request (about 40 MB of JSON at most); longer windows come downsampled
 WS_SUBPROTOCOL = "koraidon"
 WS_TOKEN_PREFIX = "koraidon.token."
 STATIC_DIR = Path(__file__).resolve().parents[1] / "web_panels" / "static"
@@ -75,6 +77,11 @@ class ValidationFailed(BaseModel):
 
     detail: str
     errors: list[ValidationItem]
+
+
+def _unprocessable(field: str, msg: str) -> JSONResponse:
+    """A 422 in the shape FastAPI's own validation errors have here (ValidationFailed)."""
+    return JSONResponse(status_code=422, content={"detail": f"{field}: {msg}", "errors": [{"loc": ["query", field], "msg": msg, "type": "value_error"}]})
 
 
 def _doc(status: int, text: str, model=ErrorBody) -> dict:
@@ -330,6 +337,64 @@ def create_app(bridge: ZenohBridge, token: str | None = None, host: str | None =
     def gains_reset(cmd: EmptyCommand) -> GainsAccepted:
         """Back to the configured gains (body `{}`)."""
         return _gains({"reset": True})
+
+    class HistorySpan(BaseModel):
+        t_from: float = Field(description="oldest simulated time held, s")
+        t_to: float = Field(description="newest, s")
+
+    class HistoryWindow(HistorySpan):
+        rate_hz: float = Field(description="the rate delivered (lowered for long windows)")
+        states: list[dict]
+
+    def _window(t_from: Optional[float], t_to: Optional[float], rate_hz: float) -> tuple[float, float, float]:
+        """The requested window within what is held, and the rate that keeps it under HISTORY_MAX_STATES."""
+        span = bridge.history.span()
+        if span is None:
+            raise HTTPException(503, "no history yet: no state from the twin")
+        for name, v in (("t_from", t_from), ("t_to", t_to)):
+            if v is not None and not math.isfinite(v):
+                return _unprocessable(name, "must be a finite number of seconds")
+        a = span[0] if t_from is None else max(span[0], t_from)
+        b = span[1] if t_to is None else min(span[1], t_to)
+        if b > a and (b - a) * rate_hz > HISTORY_MAX_STATES:
+            rate_hz = HISTORY_MAX_STATES / (b - a)  # a long window comes downsampled, never refused
+        return a, b, rate_hz
+
+    @app.get("/api/history/span", response_model=HistorySpan, tags=["history"], dependencies=guarded,
+             responses={**_GUARD, **_doc(503, "no history yet")})
+    def history_span() -> HistorySpan:
+        """The simulated times the API server holds (the last 10 minutes of this run, at 100 Hz)."""
+        span = bridge.history.span()
+        if span is None:
+            raise HTTPException(503, "no history yet: no state from the twin")
+        return HistorySpan(t_from=span[0], t_to=span[1])
+
+    @app.get("/api/history", response_model=HistoryWindow, tags=["history"], dependencies=guarded,
+             responses={**_GUARD, **_doc(422, "a window or rate out of range", ValidationFailed), **_doc(503, "no history yet")})
+    def history(t_from: Optional[float] = Query(None, description="s, simulated (default: the oldest held)"),
+                t_to: Optional[float] = Query(None, description="s, simulated (default: the newest)"),
+                rate_hz: float = Query(10.0, gt=0.0, le=100.0, description="states per simulated second")) -> HistoryWindow:
+        """The states of a window of the last 10 minutes (what the dashboard's timeline shows), within
+        what is held; a long window comes downsampled to at most 20000 states."""
+        w = _window(t_from, t_to, rate_hz)
+        if isinstance(w, Response):
+            return w
+        a, b, rate = w
+        return HistoryWindow(t_from=a, t_to=b, rate_hz=rate, states=bridge.history.window(a, b, rate) if b >= a else [])
+
+    @app.get("/api/history.mcap", tags=["history"], dependencies=guarded, response_class=Response,
+             responses={200: {"content": {"application/octet-stream": {}}, "description": "an MCAP file"},
+                        **_GUARD, **_doc(422, "a window or rate out of range", ValidationFailed), **_doc(503, "no history yet")})
+    def history_mcap(t_from: Optional[float] = Query(None), t_to: Optional[float] = Query(None),
+                     rate_hz: float = Query(100.0, gt=0.0, le=100.0)) -> Response:
+        """A window of the history as an MCAP file (the dashboard's "Download this window")."""
+        w = _window(t_from, t_to, rate_hz)
+        if isinstance(w, Response):
+            return w
+        a, b, rate = w
+        body = window_mcap(bridge.history.window(a, b, rate, raw=True) if b >= a else [], topics)
+        name = f"koraidon-window-{a:.1f}-{b:.1f}.mcap"
+        return Response(body, media_type="application/octet-stream", headers={"content-disposition": f'attachment; filename="{name}"'})
 
     recorder = Recorder(lambda: bridge.session, topics, record_dir or DEFAULT_RECORD_DIR)
     app.state.recorder = recorder

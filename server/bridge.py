@@ -4,14 +4,19 @@ from __future__ import annotations
 
 import collections
 import json
+import re
 import threading
 import time
 
 import zenoh
 
+from server.history import History
 from twin.bus import DEFAULT_ENDPOINT, DEFAULT_PREFIX, BackgroundSession, Topics, encode, zenoh_config
 
 ONLINE_MAX_STATE_AGE_S = 1.0
+
+
+_T_FIELD = re.compile(rb'"t":\s*(-?[0-9.eE+-]+)')
 
 
 class ZenohBridge:
@@ -29,6 +34,7 @@ class ZenohBridge:
         self._event_seq = 0
         self._viewer_url: str | None = None
         self._subs: list = []
+        self.history = History()  # the last 10 minutes at full rate (server/history.py)
         self._bg = BackgroundSession(zenoh_config(connect=[endpoint]), self._declare)
 
     def _declare(self, session: zenoh.Session) -> None:
@@ -51,6 +57,9 @@ class ZenohBridge:
             self._state_raw = raw
             self._state = None  # parsed lazily by readers
             self._state_received = time.monotonic()
+        m = _T_FIELD.search(raw, 0, 200)  # the encoder writes "t" near the start; no full parse at 100 Hz
+        if m is not None:
+            self.history.add(raw, float(m.group(1)))
 
     def _on_event(self, sample) -> None:
         try:

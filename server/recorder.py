@@ -192,3 +192,23 @@ def _config_of(trace_doc: dict) -> dict:
     """The run's configuration: what the input trace says about the plant, and the software."""
     return {"plant": trace_doc.get("plant"), "tick_s": trace_doc.get("tick_s"),
             "project_version": trace_doc.get("project_version"), "meta": trace_doc.get("meta")}
+
+
+def window_mcap(states_raw: list[bytes], topics: Topics) -> bytes:
+    """States (as published) as a small MCAP file, with the state's JSON Schema."""
+    import io
+
+    buf = io.BytesIO()
+    w = Writer(buf, compression=CompressionType.ZSTD)
+    w.start(profile="", library=f"koraidon-twin {project_version()}")
+    sid = w.register_schema("koraidon.State", "jsonschema", json.dumps(state_schema()).encode())
+    cid = w.register_channel(topics.state, "json", sid)
+    for raw in states_raw:
+        try:
+            doc = json.loads(raw)
+        except ValueError:
+            continue
+        wall = int(doc.get("wall_time", 0.0) * 1e9)
+        w.add_message(cid, log_time=wall, data=raw, publish_time=int(doc.get("t", 0.0) * 1e9))
+    w.finish()
+    return buf.getvalue()

@@ -1,6 +1,7 @@
-"""Regenerate docs/screenshots/dashboard.png: the dashboard, 3D view embedded, during a healthy ride.
+"""Regenerate docs/screenshots/dashboard.png: the dashboard, 3D view embedded, during a healthy ride,
+and docs/screenshots/timeline.png: the timeline dragged back to an earlier moment of a ride.
 
-    .venv/bin/python docs/screenshots/capture.py
+    .venv/bin/python docs/screenshots/capture.py [timeline]
 
 Starts the whole service (server.testing.Service) and Debian's chromium, rides with the
 mouse on the joystick (full throttle to a gallop, then a gentle left turn), and saves the page.
@@ -14,6 +15,7 @@ from pathlib import Path
 from server.testing import Service, launch_chromium
 
 OUT = Path(__file__).resolve().parent / "dashboard.png"
+OUT_TIMELINE = Path(__file__).resolve().parent / "timeline.png"
 
 
 def main() -> Path:
@@ -46,5 +48,32 @@ def main() -> Path:
     return OUT
 
 
+def timeline() -> Path:
+    """Ride (speed up, a turn, a brake), then drag the timeline back 8 s: the frozen moment."""
+    s = Service()
+    try:
+        s.wait_online()
+        with launch_chromium() as browser:
+            page = browser.new_page()
+            page.set_viewport_size({"width": 1440, "height": 1200})
+            page.goto(s.base + "/?view=0")
+            page.wait_for_selector("#online.on", timeout=30000)
+            s.stream("/api/rider", {"throttle": 0.8}, 8.0)
+            s.stream("/api/rider", {"throttle": 0.3, "steer": 0.5}, 4.0)
+            s.stream("/api/rider", {"throttle": -0.6}, 5.0)
+            page.wait_for_timeout(1200)
+            t = float(page.get_attribute("#timeline", "max")) - 8.0
+            page.locator("#timeline").evaluate(
+                "(el, t) => { el.value = t; el.dispatchEvent(new Event('input', { bubbles: true })); }", t)
+            page.wait_for_timeout(1500)
+            page.locator("#plots").screenshot(path=str(OUT_TIMELINE))
+            print(f"saved {OUT_TIMELINE}: frozen at t = {t:.2f} s")
+    finally:
+        s.stop()
+    return OUT_TIMELINE
+
+
 if __name__ == "__main__":
-    main()
+    import sys
+
+    timeline() if sys.argv[1:] == ["timeline"] else main()

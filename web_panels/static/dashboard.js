@@ -39,7 +39,7 @@ function askForToken(why) {
 
 const ui = {
   latest: null, lastMessage: 0, online: false, riderPresent: true, paused: false, support: false,
-  viewerUrl: null, riderWasActive: false, remoteWasEnabled: false,
+  viewerUrl: null, riderWasActive: false, remoteWasEnabled: false, frozen: false,
 };
 
 // ---- errors: shown in words, never swallowed ----------------------------------------------
@@ -292,24 +292,26 @@ const plots = {
   tau: plot("plot-tau", "τ_drive [N m]", [{ label: "τ_drive", stroke: "#d35400", width: 1.2 }]),
 };
 window.addEventListener("resize", () => { for (const [k, p] of Object.entries(plots)) p.setSize({ width: $(`plot-${k}`).clientWidth - 8, height: 150 }); });
-function record(s) {
-  buf.t.push(s.t); buf.roll.push(s.roll_rad); buf.dr.push(s.delta_r_rad); buf.vox.push(s.v_ox_mps); buf.tau.push(s.tau_drive_nm);
-  buf.stance.push(["LF", "RF", "LH", "RH"].map((j) => s.limbs[j].stance));
+function record(s, b = buf) {
+  b.t.push(s.t); b.roll.push(s.roll_rad); b.dr.push(s.delta_r_rad); b.vox.push(s.v_ox_mps); b.tau.push(s.tau_drive_nm);
+  b.stance.push(["LF", "RF", "LH", "RH"].map((j) => s.limbs[j].stance));
+  if (b !== buf) return;  // a history window is drawn as it came
   // After a reset time runs back: start the window over.
   if (buf.t.length > 1 && buf.t[buf.t.length - 1] < buf.t[buf.t.length - 2]) for (const k in buf) buf[k].splice(0, buf[k].length - 1);
   while (buf.t.length && buf.t[0] < s.t - PLOT_SECONDS) for (const k in buf) buf[k].shift();
 }
 function redraw() {
-  const n = buf.t.length;
+  const b = ui.frozen ? frozen.buf : buf;  // scrubbing: the window the timeline points at
+  const n = b.t.length;
   if (!n) return;
-  plots.roll.setData([buf.t, buf.roll, Array(n).fill(OUTRIGGER_RAD), Array(n).fill(OUTRIGGER_RAD === null ? null : -OUTRIGGER_RAD)]);
-  plots.dr.setData([buf.t, buf.dr]);
-  plots.vox.setData([buf.t, buf.vox, Array(n).fill(V_TH)]);
-  plots.tau.setData([buf.t, buf.tau]);
-  drawFootfall();
+  plots.roll.setData([b.t, b.roll, Array(n).fill(OUTRIGGER_RAD), Array(n).fill(OUTRIGGER_RAD === null ? null : -OUTRIGGER_RAD)]);
+  plots.dr.setData([b.t, b.dr]);
+  plots.vox.setData([b.t, b.vox, Array(n).fill(V_TH)]);
+  plots.tau.setData([b.t, b.tau]);
+  drawFootfall(b);
 }
 setInterval(redraw, 100);
-function drawFootfall() {
+function drawFootfall(buf) {
   const c = $("footfall"), ctx = c.getContext("2d");
   c.width = c.clientWidth;
   const w = c.width, h = c.height, left = 34, n = buf.t.length;
@@ -336,6 +338,10 @@ function showState(s) {
   ui.latest = s; ui.lastMessage = performance.now();
   ui.paused = !!s.paused; ui.support = !!s.support;
   ui.riderPresent = s.rider.present;
+  record(s);
+  if (!ui.frozen) renderStatus(s);
+}
+function renderStatus(s) {
   $("mode").textContent = s.replay ? `${s.mode} (replay)` : s.mode; $("gait").textContent = s.gait;
   $("mode").classList.toggle("alarm", s.mode === "fallen");
   $("fallen-banner").hidden = s.mode !== "fallen";
@@ -366,8 +372,42 @@ function showState(s) {
   $("rider-panel").classList.toggle("inactive", !ui.riderPresent);
   $("remote-panel").classList.toggle("inactive", ui.riderPresent || !$("remote-enabled").checked);
   $("remote-note").textContent = ui.riderPresent ? "A rider is on the robot: switch to “riderless” below to use the wireless controller." : "Riderless: tick “enabled”, then drag the pad.";
-  record(s);
 }
+
+// ---- the timeline: the API server's last 10 minutes (GET /api/history) ----------------------
+// Dragging it freezes the live display at that moment (plots, status, footfalls); "Live" returns.
+const frozen = { buf: { t: [], roll: [], dr: [], vox: [], tau: [], stance: [] }, t: null, seq: 0 };
+async function historySpan() {
+  try {
+    const r = await fetch("/api/history/span", { headers: authHeaders() });
+    if (!r.ok) return;
+    const sp = await r.json(), tl = $("timeline");
+    tl.min = sp.t_from.toFixed(2); tl.max = sp.t_to.toFixed(2);
+    if (!ui.frozen) { tl.value = tl.max; $("timeline-t").textContent = `live · ${((sp.t_to - sp.t_from) / 60).toFixed(1)} min held`; }
+  } catch (_) { /* the health badge says why */ }
+}
+setInterval(historySpan, 1000);
+async function scrubTo(t) {
+  ui.frozen = true;
+  $("live").hidden = false;
+  $("timeline-t").textContent = `t = ${t.toFixed(2)} s (frozen)`;
+  const seq = ++frozen.seq, t0 = Math.max(parseFloat($("timeline").min), t - PLOT_SECONDS);
+  const r = await fetch(`/api/history?t_from=${t0}&t_to=${t}&rate_hz=20`, { headers: authHeaders() });
+  if (!r.ok || seq !== frozen.seq) return;  // a newer drag won
+  const win = await r.json();
+  const b = { t: [], roll: [], dr: [], vox: [], tau: [], stance: [] };
+  for (const st of win.states) record(st, b);
+  frozen.buf = b; frozen.t = t;
+  if (win.states.length) renderStatus(win.states[win.states.length - 1]);
+  const dl = $("download-window");
+  dl.href = `/api/history.mcap?t_from=${t0}&t_to=${t}`; dl.hidden = false;
+}
+$("timeline").addEventListener("input", () => scrubTo(parseFloat($("timeline").value)));
+$("live").onclick = () => {
+  ui.frozen = false; $("live").hidden = true; $("download-window").hidden = true;
+  if (ui.latest) renderStatus(ui.latest);
+  historySpan();
+};
 let ws = null;
 function connect() {
   const proto = location.protocol === "https:" ? "wss" : "ws";
