@@ -39,6 +39,7 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--prefix", default=DEFAULT_PREFIX)
     p.add_argument("--token", default=None, help=f"required on command endpoints and the WebSocket (or ${TOKEN_ENV})")
     p.add_argument("--record", default=None, metavar="DIR", help="record to DIR/koraidon-<UTC>.mcap from the start")
+    p.add_argument("--foxglove", type=int, default=None, metavar="PORT", help="serve the live state to Foxglove on ws://127.0.0.1:PORT")
     args = p.parse_args(argv)
     token = resolve_token(args.host, args.token)
     from server.app import create_app
@@ -46,10 +47,20 @@ def main(argv: list[str] | None = None) -> int:
 
     bridge = ZenohBridge(args.endpoint, args.prefix)
     app = create_app(bridge, token, host=args.host, record_dir=args.record)
+    live = None
+    if args.foxglove is not None:
+        from server.foxglove_live import FoxgloveLive
+
+        live = FoxgloveLive(bridge.topics, args.foxglove)
+        bridge.state_listeners.append(live.on_state)
+        bridge.event_listeners.append(live.on_event)
+        print(f"foxglove: ws://127.0.0.1:{live.port}", flush=True)
     print(f"api: http://{args.host}:{args.port}  (docs: /docs)", flush=True)
     try:
         uvicorn.run(app, host=args.host, port=args.port, log_level="warning", ws="websockets-sansio")
     finally:
+        if live is not None:
+            live.close()
         bridge.close()
     return 0
 

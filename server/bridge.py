@@ -35,6 +35,8 @@ class ZenohBridge:
         self._viewer_url: str | None = None
         self._subs: list = []
         self.history = History()  # the last 10 minutes at full rate (server/history.py)
+        self.state_listeners: list = []  # (raw bytes) -> None, on Zenoh's thread: store or forward only
+        self.event_listeners: list = []
         self._bg = BackgroundSession(zenoh_config(connect=[endpoint]), self._declare)
 
     def _declare(self, session: zenoh.Session) -> None:
@@ -60,10 +62,15 @@ class ZenohBridge:
         m = _T_FIELD.search(raw, 0, 200)  # the encoder writes "t" near the start; no full parse at 100 Hz
         if m is not None:
             self.history.add(raw, float(m.group(1)))
+        for listener in self.state_listeners:
+            listener(raw)
 
     def _on_event(self, sample) -> None:
+        raw = sample.payload.to_bytes()
+        for listener in self.event_listeners:
+            listener(raw)
         try:
-            ev = json.loads(sample.payload.to_bytes())
+            ev = json.loads(raw)
         except ValueError:
             return
         with self._lock:

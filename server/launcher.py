@@ -177,6 +177,8 @@ def build_children(args) -> list[Child]:
     if args.riderless:
         twin.append("--riderless")
     api = [py, "-m", "server.api", "--host", args.host, "--port", str(args.port), "--endpoint", args.endpoint, "--prefix", args.prefix]
+    if getattr(args, "foxglove", None) is not None:
+        api += ["--foxglove", str(args.foxglove)]
     if getattr(args, "record", None):
         api += ["--record", os.path.abspath(args.record)]
     children = [Child("twin", twin), Child("api", api)]
