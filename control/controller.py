@@ -9,11 +9,13 @@ from __future__ import annotations
 
 import dataclasses
 import math
+from typing import NamedTuple
 
 import numpy as np
 
 from control import clearance, fore_aft, inputs, locomotion, neck, standstill
 from control.envelope import Envelope, delta_f_model_dot
+from control.estimation import Estimate, estimate
 from control.gains import GainSchedule, Gains, check_stable
 from control.config import FORELIMBS, LIMBS, ControlConfig, RobotGeometry, speed_limit_mps
 from control.cpg import Cpg
@@ -31,10 +33,34 @@ LIMB_JOINTS = {
 }
 
 
-_TELEMETRY_KEYS = (
-    "roll_rad", "roll_rate_rps", "yaw_rate_rps", "p1y_m", "p1y_dot_mps", "p1yd_m", "v_ox_mps", "v_ry_mps",
-    "v_by_mps", "v_byd_mps", "u_mps2", "tau_drive_nm", "tau_fore_aft_nm", "delta_f_cmd_rad", "delta_r_cmd_rad",
-)
+class Telemetry(NamedTuple):
+    """The controller's values of the last tick (SI units), for the state and the plots."""
+
+    roll_rad: float
+    roll_rate_rps: float
+    yaw_rate_rps: float
+    p1y_m: float
+    p1y_dot_mps: float
+    p1yd_m: float
+    v_ox_mps: float
+    v_ry_mps: float
+    v_by_mps: float
+    v_byd_mps: float
+    u_mps2: float
+    tau_drive_nm: float
+    tau_fore_aft_nm: float
+    delta_f_cmd_rad: float
+    delta_r_cmd_rad: float
+
+
+class LawOutput(NamedTuple):
+    """What a balance law decided this tick."""
+
+    u_mps2: float
+    v_byd_mps: float
+    delta_f_rad: float
+    p1yd_m: float
+    tau_nm: float
 
 
 @dataclasses.dataclass
@@ -77,24 +103,6 @@ class Commands:
     rear_steer_rad: float
     rear_wheel_torque_nm: float
     joint_targets_rad: dict
-
-
-def roll_pitch_yaw(q_wxyz: np.ndarray) -> tuple[float, float, float]:
-    """ZYX Euler angles (roll about x, pitch about y, yaw about z) of a unit quaternion."""
-    w, x, y, z = q_wxyz
-    roll = math.atan2(2.0 * (w * x + y * z), 1.0 - 2.0 * (x * x + y * y))
-    pitch = math.asin(max(-1.0, min(1.0, 2.0 * (w * y - z * x))))
-    yaw = math.atan2(2.0 * (w * z + x * y), 1.0 - 2.0 * (y * y + z * z))
-    return roll, pitch, yaw
-
-
-def euler_rates(roll: float, pitch: float, gyro_body: np.ndarray) -> tuple[float, float]:
-    """Roll rate and yaw rate (rad/s) from body rates (ZYX Euler kinematics)."""
-    p, q, r = gyro_body
-    cp = max(math.cos(pitch), 1e-3)
-    roll_rate = p + (q * math.sin(roll) + r * math.cos(roll)) * math.tan(pitch)
-    yaw_rate = (q * math.sin(roll) + r * math.cos(roll)) / cp
-    return roll_rate, yaw_rate
 
 
 class Controller:
@@ -188,125 +196,123 @@ class Controller:
 
     # -- one control tick ------------------------------------------------------------------
     def step(self, s: Sensors, remote: RemoteCommand, dt_s: float, support_requested: bool = False) -> Commands:
-        g, c = self.geometry, self.config
+        """One tick, in stages: gains, estimate, arbitrate inputs, mode, balance law, limbs."""
         gains_now = self.gain_schedule.step(dt_s)
         if gains_now is not self._applied_gains:
             self._apply_gains(gains_now)
-        roll, pitch, _ = roll_pitch_yaw(s.imu_quat_wxyz)
-        roll_rate, yaw_rate = euler_rates(roll, pitch, s.imu_gyro_rps)
-        p1y, p1y_dot = standstill.p1y_from_roll(roll, roll_rate, g.l_eq_m)
-        delta_r, omega_r = s.rear_steer_rad, s.rear_wheel_rps
-        v_ox = g.r_r_m * omega_r * math.cos(delta_r)
-        v_ry = locomotion.v_ry(g.r_r_m, omega_r, delta_r)
-        v_by = locomotion.v_by(p1y_dot, v_ry, g.l_m, g.l_f_m)
-        self._filter_wheel_accel(omega_r, dt_s)
-
-        # Inputs: the rider's hands, or the wireless controller when riderless.
-        use_remote = (not self.rider_present) and remote.enabled
-        if use_remote:
-            tau_demand = inputs.remote_drive_torque(remote.throttle, v_ox, c.drive)
-            wants_motion = remote.throttle > c.mode.throttle_start
-            steer_in = remote.steer
-        elif self.rider_present:
-            tau_demand = inputs.rider_drive_torque(s.grip_pull, v_ox, c.drive)
-            wants_motion = s.grip_pull > c.mode.throttle_start
-            steer_in = s.grip_steer
-        else:
-            tau_demand, wants_motion, steer_in = 0.0, False, 0.0
-        p1yd_request = inputs.desired_p1y(self.rider_present, use_remote, remote.p1yd_m, c.drive)
-
-        prev_mode = self.mode
-        fallen = self.modes.has_fallen(roll, roll_rate, g.omega_rps)
-        mode = self.modes.update(wants_motion, v_ox, delta_r, support_requested, feet_down=self.support_blend > 0.02, fallen=fallen)
+        e = estimate(s, self.geometry)
+        self._filter_wheel_accel(e.omega_r_rps, dt_s)
+        d = inputs.arbitrate(s.grip_pull, s.grip_steer, remote, self.rider_present, e.v_ox_mps,
+                             self.config.drive, self.config.mode.throttle_start)
+        mode = self._mode(e, d, support_requested)
         if mode == FALLEN:
-            return self._fallen_step(roll, roll_rate, yaw_rate, p1y, p1y_dot, v_ox, v_ry, v_by)
+            return self._fallen_step(e)
+        if mode == LOCOMOTION:
+            law = self._locomotion(e, d, s.front_steer_rad, dt_s)
+        else:
+            law = self._standstill_or_transition(e, d, mode, dt_s)
+        self._p1yd_applied = law.p1yd_m
+        self._limbs(dt_s, e.v_ox_mps, e.roll_rad, e.yaw_rate_rps, mode == SUPPORT)
+        self._t = Telemetry(e.roll_rad, e.roll_rate_rps, e.yaw_rate_rps, e.p1y_m, e.p1y_dot_mps, law.p1yd_m, e.v_ox_mps,
+                            e.v_ry_mps, e.v_by_mps, law.v_byd_mps, law.u_mps2, law.tau_nm, self.tau_fore_aft_nm,
+                            law.delta_f_rad, self.rear_steer_target_rad)
+        return Commands(law.delta_f_rad, self.rear_steer_target_rad, law.tau_nm, self._joint_targets)
+
+    # -- stages ---------------------------------------------------------------------------
+    def _mode(self, e: Estimate, d: inputs.Demand, support_requested: bool) -> str:
+        """The mode machine (control/mode.py), and what a mode change resets."""
+        prev_mode = self.mode
+        fallen = self.modes.has_fallen(e.roll_rad, e.roll_rate_rps, self.geometry.omega_rps)
+        mode = self.modes.update(d.wants_motion, e.v_ox_mps, e.delta_r_rad, support_requested,
+                                 feet_down=self.support_blend > 0.02, fallen=fallen)
+        if mode == FALLEN:
+            return mode
         if mode not in (STANDSTILL, SUPPORT):
             self.support_x_m = 0.0
         if mode == LOCOMOTION and prev_mode != LOCOMOTION:
-            self.vef.reset(v_by)
-            self.rear_steer_target_rad = delta_r
+            self.vef.reset(e.v_by_mps)
+            self.rear_steer_target_rad = e.delta_r_rad
+        return mode
 
-        u = 0.0
+    def _locomotion(self, e: Estimate, d: inputs.Demand, front_steer_rad: float, dt_s: float) -> "LawOutput":
+        """Eqs. (u_run), (K_P), the VEF of Eq. (V_by_DOB), the envelope and the steering-rate law."""
+        g, c, env = self.geometry, self.config, self.envelope
+        p1y, v_ox, v_ry, v_by = e.p1y_m, e.v_ox_mps, e.v_ry_mps, e.v_by_mps
         v_byd = 0.0
-        env = self.envelope
-        if mode == LOCOMOTION:
-            v_ox_gain = min(max(v_ox, 0.0), self.v_limit_mps)
-            gains = locomotion.running_gains(g.omega_rps, v_ox_gain, g.l_m, g.l_f_m, *self.lambdas)
-            v_byd_vef = None
-            if c.vef_enabled:
-                model_dot = v_by_model_dot(g.omega_rps, p1y, self._p1yd_applied, v_ox, g.l_m, v_ry)
-                if c.envelope.delta_f_feedforward:
-                    model_dot += delta_f_model_dot(v_ox, g.l_m, g.l_f_m, s.front_steer_rad, env.delta_f_rate_rps)
-                v_byd_vef = self.vef.step(v_by, model_dot, dt_s)
-            d_ext = -self.vef.v_by_dob_mps2 - g.omega_rps**2 * self._p1yd_applied if c.vef_enabled else 0.0
-            if c.envelope.enabled:
-                delta_f, p1yd, v_byd_vef = env.step(v_ox_gain, steer_in, p1yd_request, v_byd_vef, d_ext, dt_s,
-                                                    rider_lean_input=not use_remote)
-            else:  # the paper's inputs as they come (the ablation of our envelope)
-                delta_f, p1yd = inputs.front_steer_from_grip(steer_in, c.drive), p1yd_request
-            if v_byd_vef is not None:
-                self.vef.v_byd_mps = v_byd = v_byd_vef  # the VEF saturates (no wind-up)
-            u = locomotion.running_input(gains, p1y, p1yd, v_by, v_byd, v_ry)
-            rate = locomotion.steering_rate(
-                u, g.r_r_m, omega_r, self.wheel_accel_rps2, delta_r,
-                c.balance.min_rolling_speed_mps, c.balance.steer_rate_max_rps,
-            )
-            lim = c.balance.locomotion_steer_max_rad
-            self.rear_steer_target_rad = max(-lim, min(lim, self.rear_steer_target_rad + rate * dt_s))
-            self.tau_fore_aft_nm = (
-                fore_aft.perturbation_torque(self.cpg.theta_rad, c.fore_aft.accel_amplitude_mps2, g.m_kg, g.r_r_m, c.trajectory.duty_factor)
-                if c.fore_aft.enabled and self.cpg.gait != "stop"
-                else 0.0
-            )
-            v_limit = env.speed_limit_mps(self.v_limit_mps, v_ox) if c.envelope.enabled else self.v_limit_mps
-            tau = inputs.speed_limited(tau_demand + self.tau_fore_aft_nm, v_ox, v_limit, c.drive)
+        v_ox_gain = min(max(v_ox, 0.0), self.v_limit_mps)
+        gains = locomotion.running_gains(g.omega_rps, v_ox_gain, g.l_m, g.l_f_m, *self.lambdas)
+        v_byd_vef = None
+        if c.vef_enabled:
+            model_dot = v_by_model_dot(g.omega_rps, p1y, self._p1yd_applied, v_ox, g.l_m, v_ry)
+            if c.envelope.delta_f_feedforward:
+                model_dot += delta_f_model_dot(v_ox, g.l_m, g.l_f_m, front_steer_rad, env.delta_f_rate_rps)
+            v_byd_vef = self.vef.step(v_by, model_dot, dt_s)
+        d_ext = -self.vef.v_by_dob_mps2 - g.omega_rps**2 * self._p1yd_applied if c.vef_enabled else 0.0
+        if c.envelope.enabled:
+            delta_f, p1yd, v_byd_vef = env.step(v_ox_gain, d.steer, d.p1yd_request_m, v_byd_vef, d_ext, dt_s,
+                                                rider_lean_input=not d.use_remote)
+        else:  # the paper's inputs as they come (the ablation of our envelope)
+            delta_f, p1yd = inputs.front_steer_from_grip(d.steer, c.drive), d.p1yd_request_m
+        if v_byd_vef is not None:
+            self.vef.v_byd_mps = v_byd = v_byd_vef  # the VEF saturates (no wind-up)
+        u = locomotion.running_input(gains, p1y, p1yd, v_by, v_byd, v_ry)
+        rate = locomotion.steering_rate(
+            u, g.r_r_m, e.omega_r_rps, self.wheel_accel_rps2, e.delta_r_rad,
+            c.balance.min_rolling_speed_mps, c.balance.steer_rate_max_rps,
+        )
+        lim = c.balance.locomotion_steer_max_rad
+        self.rear_steer_target_rad = max(-lim, min(lim, self.rear_steer_target_rad + rate * dt_s))
+        self.tau_fore_aft_nm = (
+            fore_aft.perturbation_torque(self.cpg.theta_rad, c.fore_aft.accel_amplitude_mps2, g.m_kg, g.r_r_m, c.trajectory.duty_factor)
+            if c.fore_aft.enabled and self.cpg.gait != "stop"
+            else 0.0
+        )
+        v_limit = env.speed_limit_mps(self.v_limit_mps, v_ox) if c.envelope.enabled else self.v_limit_mps
+        tau = inputs.speed_limited(d.tau_demand_nm + self.tau_fore_aft_nm, v_ox, v_limit, c.drive)
+        return LawOutput(u, v_byd, delta_f, p1yd, tau)
+
+    def _standstill_or_transition(self, e: Estimate, d: inputs.Demand, mode: str, dt_s: float) -> "LawOutput":
+        """Eqs. (u_DCM), (tau_drive) with our support feedback; the transition's vectoring."""
+        g, c, env = self.geometry, self.config, self.envelope
+        p1y, delta_r = e.p1y_m, e.delta_r_rad
+        self.tau_fore_aft_nm = 0.0
+        if c.envelope.enabled:
+            # Standstill balance assumes delta_f = 0 (paper, before Eq. (tau_drive)): with the front
+            # wheel turned, the sideways-driven rear wheel spins the robot about its front contact.
+            # The transition carries no lean request: P1yd returns to 0 while delta_r travels.
+            delta_f, p1yd = env.step_standstill(0.0 if mode == TRANSITION else d.p1yd_request_m, dt_s)
         else:
-            self.tau_fore_aft_nm = 0.0
-            if c.envelope.enabled:
-                # Standstill balance assumes delta_f = 0 (paper, before Eq. (tau_drive)): with the front
-                # wheel turned, the sideways-driven rear wheel spins the robot about its front contact.
-                # The transition carries no lean request: P1yd returns to 0 while delta_r travels.
-                delta_f, p1yd = env.step_standstill(0.0 if mode == TRANSITION else p1yd_request, dt_s)
-            else:
-                delta_f, p1yd = inputs.front_steer_from_grip(steer_in, c.drive), p1yd_request
-            u = standstill.dcm_input(p1y, p1y_dot, p1yd, self.k_xi, g.omega_rps)
-            if c.balance.p1yd_feedforward:
-                u += standstill.p1yd_feedforward(p1yd, g.omega_rps)
-            if mode == TRANSITION:
-                tau = self._transition(u, tau_demand, v_ox, omega_r, delta_r, dt_s)
-            else:
-                # Standstill and support: Eq. (tau_drive), rear wheel held at +-pi/2, and the
-                # support brought to rest where it stood (standstill.support_feedback).
-                self.rear_steer_target_rad = self.modes.standstill_goal(delta_r)
-                # A remote lean (P1yd) held at standstill needs the support to keep accelerating
-                # (u_ff = omega^2 P1yd): the support is brought to rest only when no lean is asked for.
-                hold = max(0.0, 1.0 - abs(p1yd) / c.balance.standstill_p1yd_free_m)
-                v_s = (g.l_f_m / g.l_m) * v_ry
-                lim_x = c.balance.standstill_support_position_max_m
-                if abs(v_s) < c.balance.standstill_support_integrate_below_mps:
-                    # Conditional integration (anti-windup): a shove that sends the support off fast
-                    # is not a lean to hold; integrating it dragged the robot back and made it swing.
-                    self.support_x_m = max(-lim_x, min(lim_x, self.support_x_m + hold * v_s * dt_s))
-                u += hold * standstill.support_feedback(
-                    v_s, self.support_x_m, c.balance.standstill_support_velocity_gain_per_s,
-                    c.balance.standstill_support_position_gain_per_s2)
-                # Held still, the body settles at P1y = -e: the lean the locomotion governor will meet.
-                if hold == 1.0:
-                    env.observe_standstill_disturbance(-(g.omega_rps**2) * p1y, dt_s)
-                tau = standstill.standstill_drive_torque(u, delta_r, self.torque_per_accel)
-            tau = max(-c.drive.tau_drive_max_nm, min(c.drive.tau_drive_max_nm, tau))
-
-        self._p1yd_applied = p1yd
-        self._limbs(dt_s, v_ox, roll, yaw_rate, mode == SUPPORT)
-
-        targets = self._joint_targets
-        # Kept as a tuple; telemetry() names it (only the publisher and the plots need the dict).
-        self._t = (roll, roll_rate, yaw_rate, p1y, p1y_dot, p1yd, v_ox, v_ry, v_by, v_byd, u, tau,
-                   self.tau_fore_aft_nm, delta_f, self.rear_steer_target_rad)
-        return Commands(delta_f, self.rear_steer_target_rad, tau, targets)
+            delta_f, p1yd = inputs.front_steer_from_grip(d.steer, c.drive), d.p1yd_request_m
+        u = standstill.dcm_input(p1y, e.p1y_dot_mps, p1yd, self.k_xi, g.omega_rps)
+        if c.balance.p1yd_feedforward:
+            u += standstill.p1yd_feedforward(p1yd, g.omega_rps)
+        if mode == TRANSITION:
+            tau = self._transition(u, d.tau_demand_nm, e.v_ox_mps, e.omega_r_rps, delta_r, dt_s)
+        else:
+            # Standstill and support: Eq. (tau_drive), rear wheel held at +-pi/2, and the
+            # support brought to rest where it stood (standstill.support_feedback).
+            self.rear_steer_target_rad = self.modes.standstill_goal(delta_r)
+            # A remote lean (P1yd) held at standstill needs the support to keep accelerating
+            # (u_ff = omega^2 P1yd): the support is brought to rest only when no lean is asked for.
+            hold = max(0.0, 1.0 - abs(p1yd) / c.balance.standstill_p1yd_free_m)
+            v_s = (g.l_f_m / g.l_m) * e.v_ry_mps
+            lim_x = c.balance.standstill_support_position_max_m
+            if abs(v_s) < c.balance.standstill_support_integrate_below_mps:
+                # Conditional integration (anti-windup): a shove that sends the support off fast
+                # is not a lean to hold; integrating it dragged the robot back and made it swing.
+                self.support_x_m = max(-lim_x, min(lim_x, self.support_x_m + hold * v_s * dt_s))
+            u += hold * standstill.support_feedback(
+                v_s, self.support_x_m, c.balance.standstill_support_velocity_gain_per_s,
+                c.balance.standstill_support_position_gain_per_s2)
+            # Held still, the body settles at P1y = -e: the lean the locomotion governor will meet.
+            if hold == 1.0:
+                env.observe_standstill_disturbance(-(g.omega_rps**2) * p1y, dt_s)
+            tau = standstill.standstill_drive_torque(u, delta_r, self.torque_per_accel)
+        tau = max(-c.drive.tau_drive_max_nm, min(c.drive.tau_drive_max_nm, tau))
+        return LawOutput(u, 0.0, delta_f, p1yd, tau)
 
     # -- parts ----------------------------------------------------------------------------
-    def _fallen_step(self, roll, roll_rate, yaw_rate, p1y, p1y_dot, v_ox, v_ry, v_by) -> Commands:
+    def _fallen_step(self, e: Estimate) -> Commands:
         """Fallen (ours, control/mode.py): drive torque 0, both wheels straight, limbs and neck at rest."""
         self.tau_fore_aft_nm = 0.0
         self.rear_steer_target_rad = 0.0
@@ -315,7 +321,8 @@ class Controller:
             self.q_limb = {j: list(q) for j, q in self._rest_q_limb.items()}
             self.neck_cmd = {"neck_yaw": 0.0, "neck_pitch": 0.0}
             self._joint_targets = self._rest_targets
-        self._t = (roll, roll_rate, yaw_rate, p1y, p1y_dot, self._p1yd_applied, v_ox, v_ry, v_by, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
+        self._t = Telemetry(e.roll_rad, e.roll_rate_rps, e.yaw_rate_rps, e.p1y_m, e.p1y_dot_mps, self._p1yd_applied,
+                            e.v_ox_mps, e.v_ry_mps, e.v_by_mps, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
         return Commands(0.0, 0.0, 0.0, self._joint_targets)
 
     def _transition(self, u: float, tau_demand: float, v_ox: float, omega_r: float, delta_r: float, dt_s: float) -> float:
@@ -331,22 +338,13 @@ class Controller:
             a_x = -c.mode.stop_brake_gain_nm_per_mps * v_ox / mx_r
         goal = self.modes.standstill_goal(self.rear_steer_target_rad)
         a_y = u * g.l_m / g.l_f_m  # support acceleration -> rear contact acceleration
-        v_w_dot, rate = vectoring(
+        tau, rate = vectoring(
             a_x, a_y, g.r_r_m * omega_r, delta_r, goal, c.mode.transition_goal_gain_per_s,
             c.balance.min_rolling_speed_mps, c.balance.steer_rate_max_rps,
+            mx_r, my_r, c.mode.transition_lateral_authority_min,
         )
         self.rear_steer_target_rad = max(-HALF_PI, min(HALF_PI, self.rear_steer_target_rad + rate * dt_s))
-        # Torque along the heading: each wanted acceleration with its own effective mass.
-        s, co = math.sin(delta_r), math.cos(delta_r)
-        del v_w_dot
-        # The wheel pushes along its heading, so a torque T moves the contact sideways by only
-        # s T: with the projection s * my * a_y the DCM law's gain falls as s^2 while delta_r
-        # travels, below omega^2 (unstable) for |s| < 0.7 with these poles, and a stop that
-        # crawled to rest at delta_r ~ 0.7 fell. Ours (issue 15): the lateral share is divided by
-        # s instead (full authority) down to |s| = s_min, where the forward side effect is bounded.
-        s_min = c.mode.transition_lateral_authority_min
-        lateral = s / max(s * s, s_min * s_min)
-        return co * mx_r * a_x + lateral * my_r * a_y
+        return tau
 
     def _filter_wheel_accel(self, omega_r: float, dt_s: float) -> None:
         if self.prev_wheel_rps is not None and dt_s > 0:
@@ -403,7 +401,7 @@ class Controller:
     @property
     def t(self) -> dict:
         """The last tick's values by name (SI units)."""
-        return dict(zip(_TELEMETRY_KEYS, self._t)) if self._t is not None else {}
+        return self._t._asdict() if self._t is not None else {}
 
     def telemetry(self) -> dict:
         """The controller's internal values for the state dict (all floats, SI units)."""

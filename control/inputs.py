@@ -9,6 +9,7 @@ Without a rider, a wireless controller sends P1yd, a throttle and a steer.
 from __future__ import annotations
 
 import math
+from typing import NamedTuple
 
 from control.config import DriveConfig
 
@@ -57,3 +58,28 @@ def desired_p1y(rider_present: bool, remote_enabled: bool, remote_p1yd_m: float,
     if rider_present or not remote_enabled:
         return 0.0
     return max(-config.p1yd_max_m, min(config.p1yd_max_m, remote_p1yd_m))
+
+
+class Demand(NamedTuple):
+    """Stage 2 of a control tick: what the person at the controls asks for."""
+
+    use_remote: bool
+    tau_demand_nm: float
+    wants_motion: bool
+    steer: float
+    p1yd_request_m: float
+
+
+def arbitrate(grip_pull: float, grip_steer: float, remote, rider_present: bool, v_ox_mps: float,
+              config: DriveConfig, throttle_start: float) -> Demand:
+    """The rider's hands, or the wireless controller when riderless and enabled, or nobody (paper Sec. II)."""
+    use_remote = (not rider_present) and remote.enabled
+    if use_remote:
+        tau = remote_drive_torque(remote.throttle, v_ox_mps, config)
+        wants, steer = remote.throttle > throttle_start, remote.steer
+    elif rider_present:
+        tau = rider_drive_torque(grip_pull, v_ox_mps, config)
+        wants, steer = grip_pull > throttle_start, grip_steer
+    else:
+        tau, wants, steer = 0.0, False, 0.0
+    return Demand(use_remote, tau, wants, steer, desired_p1y(rider_present, use_remote, remote.p1yd_m, config))

@@ -9,8 +9,20 @@ forward acceleration a_x (rider's drive or a brake) and a lateral one a_y (the
 standstill DCM law, scaled by L/L_f from the support under the CoG to the rear
 contact), the polar coordinates of V_r must move as
 
-    v_w_dot     =  cos(delta_r) a_x + sin(delta_r) a_y       -> torque  m R_r v_w_dot
+    v_w_dot     =  cos(delta_r) a_x + sin(delta_r) a_y       -> wheel torque
     delta_r_dot = (-sin(delta_r) a_x + cos(delta_r) a_y) / v_w -> steering rate
+
+The torque gives each wanted acceleration its own effective mass (m_x forward, m_y sideways at
+the rear contact, Table I), and (ours, issue 15) the lateral share is divided by sin(delta_r)
+rather than multiplied, down to |sin delta_r| = s_min:
+
+    tau = cos(delta_r) m_x R_r a_x + [s / max(s^2, s_min^2)] m_y R_r a_y,   s = sin(delta_r)
+
+The wheel pushes along its heading, so a torque moves the contact sideways by only s tau: with
+the plain projection s m_y R_r a_y the DCM law's gain falls as s^2 while delta_r travels, below
+omega^2 (unstable) for |s| < 0.7 with these poles, and a stop that crawled to rest at
+delta_r ~ 0.7 fell. Dividing keeps the full lateral authority; s_min bounds the forward side
+effect near delta_r = 0, where the steering rate takes over.
 
 At delta_r = +-pi/2 with a_x = 0 this is the standstill law exactly; near
 delta_r = 0 it is the steering-rate law without the omega_r_dot term. In
@@ -34,14 +46,22 @@ def vectoring(
     goal_gain_per_s: float,
     min_speed_mps: float,
     rate_limit_rps: float,
+    m_x_r_kgm: float,
+    m_y_r_kgm: float,
+    lateral_authority_min: float,
 ) -> tuple[float, float]:
-    """Return (v_w_dot in m/s^2, delta_r_dot in rad/s) for the wanted contact accelerations."""
+    """Return (wheel torque in N m, delta_r_dot in rad/s) for the wanted contact accelerations.
+
+    m_x_r_kgm, m_y_r_kgm: effective forward and lateral masses times R_r (N m per m/s^2).
+    lateral_authority_min: s_min of the module docstring.
+    """
     s, c = math.sin(delta_r_rad), math.cos(delta_r_rad)
-    v_w_dot = c * a_x_mps2 + s * a_y_mps2
+    lateral = s / max(s * s, lateral_authority_min * lateral_authority_min)
+    torque = c * m_x_r_kgm * a_x_mps2 + lateral * m_y_r_kgm * a_y_mps2
     v = wheel_speed_mps
     if abs(v) < min_speed_mps:
         # Nearly still: take the forward direction. (Keeping the sign of a small backward
         # creep would turn the wheel the wrong way and lock the start at delta_r = pi/2.)
         v = min_speed_mps
     rate = (-s * a_x_mps2 + c * a_y_mps2) / v + goal_gain_per_s * (goal_rad - delta_r_rad)
-    return v_w_dot, max(-rate_limit_rps, min(rate_limit_rps, rate))
+    return torque, max(-rate_limit_rps, min(rate_limit_rps, rate))

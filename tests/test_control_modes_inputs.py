@@ -61,15 +61,28 @@ def test_standstill_side_is_where_the_wheel_arrives():
 def test_vectoring_is_the_standstill_law_sideways_and_the_steering_law_straight():
     from control.transition import vectoring
 
-    # delta_r = pi/2, no forward demand: all of a_y goes to the wheel, no steering.
-    v_dot, rate = vectoring(0.0, 0.7, 0.0, HALF_PI, HALF_PI, 0.0, 0.15, 6.0)
-    assert v_dot == pytest.approx(0.7) and rate == pytest.approx(0.0, abs=1e-12)
+    mx, my = 120.0, 80.0  # N m per m/s^2 forward and sideways
+    # delta_r = pi/2, no forward demand: all of a_y goes to the wheel (Eq. (tau_drive)), no steering.
+    tau, rate = vectoring(0.0, 0.7, 0.0, HALF_PI, HALF_PI, 0.0, 0.15, 6.0, mx, my, 0.5)
+    assert tau == pytest.approx(my * 0.7) and rate == pytest.approx(0.0, abs=1e-12)
     # delta_r = 0, rolling at 1 m/s: a_y becomes a steering rate a_y / v, a_x the drive.
-    v_dot, rate = vectoring(0.3, 0.7, 1.0, 0.0, 0.0, 0.0, 0.15, 6.0)
-    assert v_dot == pytest.approx(0.3) and rate == pytest.approx(0.7)
+    tau, rate = vectoring(0.3, 0.7, 1.0, 0.0, 0.0, 0.0, 0.15, 6.0, mx, my, 0.5)
+    assert tau == pytest.approx(mx * 0.3) and rate == pytest.approx(0.7)
     # Starting from sideways with a forward demand, the wheel turns toward straight.
-    _, rate = vectoring(0.5, 0.0, 0.0, HALF_PI, 0.0, 1.5, 0.15, 6.0)
+    _, rate = vectoring(0.5, 0.0, 0.0, HALF_PI, 0.0, 1.5, 0.15, 6.0, mx, my, 0.5)
     assert rate < 0.0
+
+
+def test_the_transition_keeps_full_lateral_authority_down_to_s_min():
+    from control.transition import vectoring
+
+    # The wheel pushes along its heading: a torque moves the contact sideways by sin(delta_r) of it,
+    # so the lateral share is divided by sin(delta_r), and the contact gets the whole a_y.
+    for delta_r in (1.2, 0.8, 0.55):
+        tau, _ = vectoring(0.0, 0.7, 0.0, delta_r, 0.0, 0.0, 0.15, 6.0, 120.0, 80.0, 0.5)
+        assert tau * math.sin(delta_r) == pytest.approx(80.0 * 0.7)
+    tau, _ = vectoring(0.0, 0.7, 0.0, 0.2, 0.0, 0.0, 0.15, 6.0, 120.0, 80.0, 0.5)
+    assert tau == pytest.approx(math.sin(0.2) / 0.25 * 80.0 * 0.7)  # below s_min: bounded
 
 
 def test_support_posture_only_from_standstill_and_ignores_motion():

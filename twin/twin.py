@@ -22,7 +22,8 @@ import mujoco
 import numpy as np
 
 from control.config import ControlConfig
-from control.controller import Controller, RemoteCommand, roll_pitch_yaw
+from control.controller import Controller, RemoteCommand
+from control.rotations import roll_pitch_yaw
 from twin.geometry import robot_geometry
 from twin.model.loader import DEFAULT_RIDER_MASS_KG, RIDER_MASS_RANGE_KG, load_model
 from twin.model.table1 import table1

@@ -1,0 +1,41 @@
+"""Stage 1 of a control tick: what the controller knows, from its sensors only.
+
+The IMU's attitude and rates, the rear wheel's steer and speed, and from them the paper's
+quantities: P1y and its rate (E2PMD-LIP reading, Eq. (state_eq)), V_ox, V_ry (Eq. (V_ry)) and
+V_by (Eq. (V_by)). Pure: no state, no simulator.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import NamedTuple
+
+from control import locomotion, standstill
+from control.rotations import euler_rates, roll_pitch_yaw
+
+
+class Estimate(NamedTuple):
+    roll_rad: float
+    pitch_rad: float
+    roll_rate_rps: float
+    yaw_rate_rps: float
+    p1y_m: float
+    p1y_dot_mps: float
+    delta_r_rad: float
+    omega_r_rps: float
+    v_ox_mps: float  # R_r omega_r cos(delta_r): the controller's V_ox
+    v_ry_mps: float
+    v_by_mps: float
+
+
+def estimate(s, geometry) -> Estimate:
+    """Eqs. (state_eq), (V_ry), (V_by) from a Sensors reading and the nominal RobotGeometry."""
+    g = geometry
+    roll, pitch, _ = roll_pitch_yaw(s.imu_quat_wxyz)
+    roll_rate, yaw_rate = euler_rates(roll, pitch, s.imu_gyro_rps)
+    p1y, p1y_dot = standstill.p1y_from_roll(roll, roll_rate, g.l_eq_m)
+    delta_r, omega_r = s.rear_steer_rad, s.rear_wheel_rps
+    v_ox = g.r_r_m * omega_r * math.cos(delta_r)
+    v_ry = locomotion.v_ry(g.r_r_m, omega_r, delta_r)
+    v_by = locomotion.v_by(p1y_dot, v_ry, g.l_m, g.l_f_m)
+    return Estimate(roll, pitch, roll_rate, yaw_rate, p1y, p1y_dot, delta_r, omega_r, v_ox, v_ry, v_by)
