@@ -10,7 +10,8 @@ from __future__ import annotations
 import dataclasses
 import math
 
-LIMBS = ("LF", "RF", "LH", "RH")
+LIMBS = ("LF", "RF", "LH", "RH")  # the limb names and their order, everywhere
+OUTRIGGER_LIMIT_RAD = 0.088  # paper: the outriggers keep |phi_b| <= 0.088 rad (Table I measures the model's)
 FORELIMBS = ("LF", "RF")
 HINDLIMBS = ("LH", "RH")
 
@@ -59,7 +60,7 @@ class RobotGeometry:
     hindlimb: PlanarChain
     m_lateral_rear_kg: float
     m_forward_kg: float
-    outrigger_rad: float = 0.088
+    outrigger_rad: float = OUTRIGGER_LIMIT_RAD
 
 
 @dataclasses.dataclass(frozen=True)

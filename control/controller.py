@@ -25,7 +25,8 @@ from control.trajectory import in_stance, toe_target
 from control.transition import vectoring
 from control.vef import VirtualExternalForce, v_by_model_dot
 
-LIMB_JOINTS = {
+NECK_JOINTS = ("neck_yaw", "neck_pitch")
+LIMB_JOINTS = {  # the joint names of each limb, root to foot: the one list (twin/sensors.py reads it)
     "LF": ("lf_shoulder", "lf_elbow", "lf_foot"),
     "RF": ("rf_shoulder", "rf_elbow", "rf_foot"),
     "LH": ("lh_hip", "lh_knee"),

@@ -7,26 +7,21 @@ silently ignored.
 
 from __future__ import annotations
 
-import math
 from typing import Annotated, Literal, Optional
 
 from pydantic import BaseModel, BeforeValidator, ConfigDict, Field, StrictBool
 
+from twin.limits import finite_number
 from twin.limits import LEAN_RANGE_RAD, P1YD_RANGE_M, PUSH_DURATION_RANGE_S, PUSH_FORCE_MAX_N, UNIT_RANGE
 
 SCHEMA_VERSION = 1
 
 
 def _number(value):
+    """JSON numbers only: a bool, a string or a numpy scalar is not one here (twin/limits.finite_number)."""
     if isinstance(value, bool) or not isinstance(value, (int, float)):
         raise ValueError(f"must be a number, got {type(value).__name__}")
-    try:
-        v = float(value)  # a 400-digit integer overflows here
-    except OverflowError:
-        raise ValueError("must be a number of sensible size") from None
-    if not math.isfinite(v):
-        raise ValueError("must be finite")
-    return v
+    return finite_number(value)
 
 
 def Number(lo: float, hi: float, description: str):  # noqa: N802 - a type factory

@@ -17,6 +17,7 @@ from typing import Literal
 
 from pydantic import BaseModel, ConfigDict, Field
 
+from control.config import LIMBS
 from control.mode import MODES
 from twin.commands import EmptyCommand, PushCommand, RemoteCommand, ResetCommand, RiderCommand, SupportCommand
 
@@ -105,7 +106,7 @@ class State(_Part):
     v_byd_mps: float
     v_ry_mps: float
     theta_cpg_rad: float
-    limbs: dict[Literal["LF", "RF", "LH", "RH"], Limb]
+    limbs: dict[Literal[LIMBS], Limb]  # type: ignore[valid-type]
     neck: Neck
     envelope: EnvelopeStatus
     gains: GainsState

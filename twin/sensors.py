@@ -16,12 +16,9 @@ import math
 import mujoco
 import numpy as np
 
-from control.controller import Sensors
+from control.controller import LIMB_JOINTS, NECK_JOINTS, Sensors
 
-LIMB_AND_NECK_JOINTS = (
-    "lf_shoulder", "lf_elbow", "lf_foot", "rf_shoulder", "rf_elbow", "rf_foot",
-    "lh_hip", "lh_knee", "rh_hip", "rh_knee", "neck_yaw", "neck_pitch",
-)
+LIMB_AND_NECK_JOINTS = tuple(n for joints in LIMB_JOINTS.values() for n in joints) + NECK_JOINTS
 
 
 @dataclasses.dataclass(frozen=True)

@@ -8,7 +8,7 @@ rejected with an event saying why; the loop never stops on input.
 Commands are a dead-man's handle: a rider or remote command that asks for
 anything (throttle, steer, lean, P1yd) must be refreshed within 0.5 s, or the
 watchdog returns it to neutral (steer 0, lean 0, P1yd 0, and throttle 0 after
-a brake: the rider's grip is pushed at WATCHDOG_BRAKE until V_ox is under
+a brake: the rider's grip is pushed at control.watchdog.BRAKE_GRIP until V_ox is under
 0.05 m/s; the remote's speed request of 0 brakes by itself), so the robot
 brakes to standstill and keeps its balance, and says so on events.
 
@@ -33,13 +33,13 @@ from twin.campaign.trace import TICK_S, InputTrace, Plant
 from twin.contract import state_schema
 from twin.commands import SCHEMA_VERSION, GainsCommand, RemoteCommand, RiderCommand, SimCommand, error_text
 from control.gains import check_stable
+from control.watchdog import DeadMan
 from twin.limits import COMMAND_MAX_BYTES, WATCHDOG_S
 from twin.model_export import export_model
 from twin.twin import Twin
 
 log = logging.getLogger("twin.service")
 WATCHDOG_RANGE_S = (0.1, 60.0)
-WATCHDOG_BRAKE = -0.5  # grip push while the watchdog stops a riding robot
 PENDING_KEYS_MAX = 16  # distinct command keys held between two ticks (there are three real ones)
 REJECTION_EVENTS_PER_S = 50.0
 REJECTION_LOGS_PER_S = 2.0
@@ -108,8 +108,7 @@ class TwinService:
         self._pending_lock = threading.Lock()
         self._log_budget = RateBudget(REJECTION_LOGS_PER_S)
         self._event_budget = RateBudget(REJECTION_EVENTS_PER_S)
-        self._last_active = {"rider": None, "remote": None}  # wall time of the last non-neutral command
-        self._safe_stop = False  # the watchdog is braking the rider's robot to a stop
+        self.deadman = DeadMan(watchdog_s)  # the dead-man's handle (control/watchdog.py)
         self.stop_event = threading.Event()
         self.session = zenoh.open(zenoh_config(listen=[endpoint]))
         self._pub_state = self.session.declare_publisher(self.topics.state)
@@ -225,14 +224,13 @@ class TwinService:
                 self.twin.set_rider(lean_rad=cmd.lean_rad, throttle=cmd.throttle, steer=cmd.steer)
                 self._applied("rider", {"lean_rad": cmd.lean_rad, "throttle": cmd.throttle, "steer": cmd.steer}, source)
                 active = bool(cmd.lean_rad or cmd.throttle or cmd.steer)
-                self._last_active["rider"] = received if active else None
-                self._safe_stop = False
+                self.deadman.heard("rider", active, received)
             elif key == self.topics.cmd_remote:
                 cmd = RemoteCommand.model_validate(data)
                 self.twin.set_remote(p1yd_m=cmd.p1yd_m, throttle=cmd.throttle, steer=cmd.steer, enabled=cmd.enabled)
                 self._applied("remote", {"p1yd_m": cmd.p1yd_m, "throttle": cmd.throttle, "steer": cmd.steer, "enabled": cmd.enabled}, source)
                 active = bool(cmd.p1yd_m or cmd.throttle or cmd.steer)
-                self._last_active["remote"] = received if active else None
+                self.deadman.heard("remote", active, received)
             elif key == self.topics.cmd_sim:
                 self._sim(SimCommand.model_validate(data), source)
             elif key == self.topics.cmd_gains:
@@ -254,8 +252,7 @@ class TwinService:
             else:
                 self.twin.reset()
                 self._applied("reset", {}, source)
-            self._last_active = {"rider": None, "remote": None}
-            self._safe_stop = False
+            self.deadman.reset()
             self.event("reset", rider=self.twin.rider_present)
         elif cmd.action == "pause":
             self.paused = True
@@ -275,30 +272,23 @@ class TwinService:
             self.event("support", enabled=enabled)
 
     def _watchdogs(self, now: float) -> None:
-        for source, last in self._last_active.items():
-            if last is not None and now - last > self.watchdog_s:
-                self._last_active[source] = None
-                if source == "rider" and self.twin.rider_present:
-                    self.twin.set_rider(0.0, 0.0, 0.0)
-                    self._applied("rider", {"lean_rad": 0.0, "throttle": 0.0, "steer": 0.0}, "watchdog")
-                    self._safe_stop = True
-                elif source == "remote":
-                    enabled = self.twin.remote.enabled and not self.twin.rider_present
-                    self.twin.set_remote(0.0, 0.0, 0.0, enabled=enabled)
-                    self._applied("remote", {"p1yd_m": 0.0, "throttle": 0.0, "steer": 0.0, "enabled": enabled}, "watchdog")
-                self.event("watchdog", source=source, reason=f"no {source} command for {self.watchdog_s:g} s: throttle, steer, lean and P1yd set to 0")
+        for source in self.deadman.expired(now, self.twin.rider_present):
+            if source == "rider" and self.twin.rider_present:
+                self.twin.set_rider(0.0, 0.0, 0.0)
+                self._applied("rider", {"lean_rad": 0.0, "throttle": 0.0, "steer": 0.0}, "watchdog")
+            elif source == "remote":
+                enabled = self.twin.remote.enabled and not self.twin.rider_present
+                self.twin.set_remote(0.0, 0.0, 0.0, enabled=enabled)
+                self._applied("remote", {"p1yd_m": 0.0, "throttle": 0.0, "steer": 0.0, "enabled": enabled}, "watchdog")
+            self.event("watchdog", source=source, reason=f"no {source} command for {self.watchdog_s:g} s: throttle, steer, lean and P1yd set to 0")
 
     def _brake_to_stop(self, state: dict) -> None:
-        if not self._safe_stop or not self.twin.rider_present:
-            self._safe_stop = False
+        throttle = self.deadman.rider_grip(state["v_ox_mps"], self.twin.rider_present)
+        if throttle is None:
             return
-        moving = state["v_ox_mps"] > 0.05
-        throttle = WATCHDOG_BRAKE if moving else 0.0
         if self.twin.rider_input.throttle != throttle or self.twin.rider_input.lean_rad or self.twin.rider_input.steer:
             self.twin.set_rider(0.0, throttle, 0.0)
             self._applied("rider", {"lean_rad": 0.0, "throttle": throttle, "steer": 0.0}, "watchdog")
-        if not moving:
-            self._safe_stop = False
 
     # -- loop -----------------------------------------------------------------------------
     def publish_state(self, state: dict) -> None:

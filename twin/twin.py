@@ -31,6 +31,7 @@ from twin.sensors import SensorConfig, SensorLayer
 from twin.state import STATE_SCHEMA_VERSION, build_state
 
 from twin.limits import (  # noqa: E402
+    finite_number,
     LEAN_RANGE_RAD,
     P1YD_RANGE_M,
     PUSH_DURATION_RANGE_S,
@@ -41,15 +42,11 @@ from twin.limits import (  # noqa: E402
 
 
 def _check(name: str, value, lo: float, hi: float) -> float:
-    """A finite real in [lo, hi], else ValueError naming the field."""
-    if isinstance(value, bool) or not isinstance(value, (int, float, np.floating, np.integer)):
-        raise ValueError(f"{name} must be a number, got {type(value).__name__}")
+    """A finite real in [lo, hi], else ValueError naming the field (the rule of twin/limits.finite_number)."""
     try:
-        v = float(value)
-    except OverflowError:  # a 400-digit integer
-        raise ValueError(f"{name} must be a finite number in [{lo}, {hi}], got an integer of {len(str(value))} digits") from None
-    if not math.isfinite(v):
-        raise ValueError(f"{name} must be finite, got {v}")
+        v = finite_number(value)
+    except ValueError as exc:
+        raise ValueError(f"{name} {exc}") from None
     if not lo <= v <= hi:
         raise ValueError(f"{name} must be in [{lo}, {hi}], got {v}")
     return v

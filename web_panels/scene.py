@@ -18,7 +18,6 @@ from web_panels.kinematics import Kinematics, quat_rotate
 FOOT_GEOMS = {"LF": "lf_foot", "RF": "rf_foot", "LH": "lh_foot", "RH": "rh_foot"}
 STANCE_RGB = (40, 190, 90)
 SWING_RGB = (245, 150, 30)
-LIMB_ORDER = ("LF", "RF", "LH", "RH")
 HIDDEN = {"torso_collision", "lf_sole", "rf_sole", "lh_sole", "rh_sole"}
 TRAIL_POINTS = 100  # 20 s at 5 Hz
 
@@ -51,7 +50,7 @@ def geom_mesh(g: dict, meshes: dict) -> trimesh.Trimesh | None:
 def phase_dials_svg(state: dict) -> str:
     """Four dials LF, RF, LH, RH: the hand at the limb phase, green in stance, orange in swing."""
     parts = ['<svg viewBox="0 0 240 78" width="100%" xmlns="http://www.w3.org/2000/svg" font-family="sans-serif">']
-    for k, j in enumerate(LIMB_ORDER):
+    for k, j in enumerate(state["limbs"]):  # the state's order (LF, RF, LH, RH): no copy here
         limb = state["limbs"][j]
         cx, cy, r = 30 + 60 * k, 32, 24
         colour = "rgb(%d,%d,%d)" % foot_colour(limb["stance"])

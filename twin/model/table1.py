@@ -19,7 +19,7 @@ import math
 import mujoco
 import numpy as np
 
-LIMBS = ("LF", "RF", "LH", "RH")
+from control.config import LIMBS  # one list of limbs
 _LIMB_ROOT_BODY = {"LF": "lf_upper", "RF": "rf_upper", "LH": "lh_thigh", "RH": "rh_thigh"}
 
 

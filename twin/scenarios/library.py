@@ -13,12 +13,13 @@ import math
 
 import numpy as np
 
+from control.config import OUTRIGGER_LIMIT_RAD
 from twin.model.loader import CABLE_RAMP_X_M
 from twin.scenarios.recorder import Recorder, settle_time, window, wrap
 from twin.twin import Twin
 
 PUSH_N, PUSH_S = 300.0, 0.1  # a 30 N s lateral push
-OUTRIGGER_RAD = 0.088
+OUTRIGGER_RAD = OUTRIGGER_LIMIT_RAD
 
 
 @dataclasses.dataclass

@@ -11,7 +11,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-from control.config import LIMBS  # noqa: E402
+from control.config import LIMBS, OUTRIGGER_LIMIT_RAD  # noqa: E402
 
 MODE_COLOURS = {"standstill": "#dfe8f5", "transition": "#fbe9c8", "locomotion": "#ffffff", "support": "#e3f1dd"}
 GAIT_COLOURS = {"stop": "#eeeeee", "trot": "#d8ecd5", "gallop": "#f5d6d0"}
@@ -46,7 +46,7 @@ def body_dynamics(series: dict, markers: list, path: Path, title: str, compare: 
     t = series["t"]
     fig, axes = plt.subplots(4, 1, figsize=(9, 8.5), sharex=True, constrained_layout=True)
     fig.suptitle(title)
-    lim = 0.088
+    lim = OUTRIGGER_LIMIT_RAD
     rows = [
         ("roll", r"$\phi_b$ [rad]"), ("delta_r", r"$\delta_r$ [rad]"), ("v_ox", r"$V_{ox}$ [m/s]"), ("tau", r"$\tau_{drive}$ [N m]"),
     ]
@@ -59,7 +59,7 @@ def body_dynamics(series: dict, markers: list, path: Path, title: str, compare: 
         ax.set_ylabel(label)
         ax.grid(alpha=0.3)
     axes[0].axhline(lim, color="r", ls="--", lw=0.9)
-    axes[0].axhline(-lim, color="r", ls="--", lw=0.9, label="outrigger contact $\\pm$0.088 rad")
+    axes[0].axhline(-lim, color="r", ls="--", lw=0.9, label=f"outrigger contact $\\pm${lim} rad")
     top = max(lim * 1.15, float(np.max(np.abs(series["roll"]))) * 1.1)
     axes[0].set_ylim(-top, top)
     for v in (math.pi / 2, -math.pi / 2):

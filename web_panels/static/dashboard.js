@@ -294,7 +294,8 @@ const plots = {
 window.addEventListener("resize", () => { for (const [k, p] of Object.entries(plots)) p.setSize({ width: $(`plot-${k}`).clientWidth - 8, height: 150 }); });
 function record(s, b = buf) {
   b.t.push(s.t); b.roll.push(s.roll_rad); b.dr.push(s.delta_r_rad); b.vox.push(s.v_ox_mps); b.tau.push(s.tau_drive_nm);
-  b.stance.push(["LF", "RF", "LH", "RH"].map((j) => s.limbs[j].stance));
+  ui.limbs = Object.keys(s.limbs);  // the state's limb names and order: no copy here
+  b.stance.push(ui.limbs.map((j) => s.limbs[j].stance));
   if (b !== buf) return;  // a history window is drawn as it came
   // After a reset time runs back: start the window over.
   if (buf.t.length > 1 && buf.t[buf.t.length - 1] < buf.t[buf.t.length - 2]) for (const k in buf) buf[k].splice(0, buf[k].length - 1);
@@ -320,7 +321,7 @@ function drawFootfall(buf) {
   ctx.fillText("footfalls (stance), last 10 s", left, 12);
   const t1 = buf.t[n - 1], t0 = t1 - 10;
   const colours = ["#1f77b4", "#ff7f0e", "#2ca02c", "#d62728"];
-  ["LF", "RF", "LH", "RH"].forEach((j, k) => {
+  (ui.limbs || []).forEach((j, k) => {
     const y = 20 + k * 22;
     ctx.fillStyle = "#333"; ctx.fillText(j, 6, y + 13);
     ctx.fillStyle = colours[k];
