@@ -332,3 +332,11 @@ def test_a_hung_twin_shows_the_stale_banner_until_its_replacement_streams(servic
     assert "s old" in page.locator("#stale-age").inner_text()
     # The launcher replaces the hung twin; the banner goes once the new one streams.
     assert _wait(lambda: banner.is_hidden(), 40), service.logs()
+
+
+def test_the_dashboard_shows_the_limits_the_api_serves(service, page):
+    limits = service.client.get("/api/limits").json()
+    page.wait_for_function("document.getElementById('p1yd-max').textContent !== ''", timeout=5000)
+    assert page.inner_text("#lean-range") == f"±{limits['lean_rad'][1]:.2f}"
+    assert page.inner_text("#p1yd-max") == f"{limits['p1yd_m'][1]:.2f}"
+    assert page.inner_text("#remote-speed-max") == f"{limits['remote_speed_max_mps']:.1f}"

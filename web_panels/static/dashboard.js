@@ -141,7 +141,8 @@ async function loadLimits() {
     const l = await r.json();
     LEAN_MAX = l.lean_rad[1]; P1YD_MAX = l.p1yd_m[1]; V_TH = l.gait_threshold_mps; REMOTE_SPEED_MAX = l.remote_speed_max_mps;
     $("lean-range").textContent = `±${LEAN_MAX.toFixed(2)}`;
-        $("remote-speed-max").textContent = REMOTE_SPEED_MAX.toFixed(1);
+    $("p1yd-max").textContent = P1YD_MAX.toFixed(2);
+    $("remote-speed-max").textContent = REMOTE_SPEED_MAX.toFixed(1);
   } catch (e) {
     setTimeout(loadLimits, 1000);
   }
