@@ -30,29 +30,35 @@ ax.set_xlim(0, 12)
 ax.set_ylim(0, 7.3)
 ax.axis("off")
 ax.set_title("Koraidon twin: processes (started by `make run` = python -m server) and Zenoh topics, all on 127.0.0.1", fontsize=11)
+ax.set_ylim(0, 7.3)
 
 box(ax, 0.3, 4.1, 3.8, 2.7, "twin  (python -m twin)", [
     "Twin: MuJoCo physics at 1 kHz", "control/: balance 500 Hz,", "  limbs and neck 200 Hz (numpy)",
     "sensor layer: noise, bias, latency", "paced to wall time (--speed)", "Zenoh router tcp/127.0.0.1:7447",
-    "watchdogs 0.5 s; NaN -> reset", "model queryable, liveliness token"], "#fde2dc")
+    "dead-man 0.5 s (control/watchdog.py)", "input trace; latest command per tick",
+    "queryables: model, schema, gains, trace"], "#fde2dc")
 box(ax, 7.9, 4.1, 3.8, 2.7, "api  (python -m server.api)", [
     "FastAPI + uvicorn", "http://127.0.0.1:8000  (/docs)", "GET  /api/health /api/state",
-    "POST /api/rider /api/remote", "POST /api/sim/reset|pause|resume", "     |push|support",
-    "WS   /ws/state (1-100 Hz, 30)", "serves the dashboard page"], "#dcebfd")
+    "POST /api/rider /api/remote /api/gains", "POST /api/sim/*  /api/record/*",
+    "GET  /api/history (10 min), /api/schema", "WS   /ws/state (1-100 Hz)",
+    "guard: Host, Origin, JSON, 64 KiB, 429", "recorder -> MCAP; --foxglove :8765"], "#dcebfd")
 box(ax, 7.9, 0.3, 3.8, 2.3, "viewer  (-m web_panels.viewer)", [
     "viser 3D view, up to 60 Hz", "http://127.0.0.1:8080 (get_port())", "geometry: koraidon/model",
-    "numpy kinematics from the state", "gait dials, roll bar, CoM, trail"], "#e2f5dc")
+    "numpy kinematics from the state", "gait dials, roll bar, CoM, trail",
+    "watch only; Host + Origin guard"], "#e2f5dc")
 box(ax, 0.3, 0.3, 3.8, 2.3, "launcher  (python -m server)", [
     "starts twin, api, viewer", "restarts a dead child with backoff", "  and an event on koraidon/events",
-    "Ctrl-C / SIGTERM: all gone < 5 s", "token required off loopback"], "#eeeeee")
+    "replaces a twin silent for 2 s", "children die with it (PDEATHSIG)",
+    "token: to the children by environment"], "#eeeeee")
 box(ax, 4.55, 0.3, 2.9, 1.3, "browser", ["dashboard :8000/", "iframe: 3D view :8080"], "#fff6d6")
+box(ax, 4.35, 1.8, 2.2, 0.95, "twin-replay FILE", ["the router instead of", "the twin: 'replay'"], "#f3e5f5")
 
 arrow(ax, (4.1, 6.35), (7.9, 6.35), "koraidon/state  (100 Hz JSON)", "#b03a2e", dy=0.14)
 arrow(ax, (4.1, 5.85), (7.9, 5.85), "koraidon/events", "#b03a2e", dy=0.14)
-arrow(ax, (7.9, 5.3), (4.1, 5.3), "koraidon/cmd/rider | remote | sim", "#1f5fa8", dy=0.14)
-arrow(ax, (7.9, 4.7), (4.1, 4.7), "get koraidon/model; liveliness alive/twin", "#555", dy=0.14)
-arrow(ax, (4.1, 4.3), (7.9, 2.35), "state, model, alive/twin", "#b03a2e", dy=0.2)
-arrow(ax, (7.9, 1.95), (4.1, 3.95), "cmd/sim (pause, reset)", "#1f5fa8", dy=-0.2)
+arrow(ax, (7.9, 5.3), (4.1, 5.3), "koraidon/cmd/rider | remote | sim | gains", "#1f5fa8", dy=0.14)
+arrow(ax, (4.1, 4.95), (7.9, 4.95), "koraidon/accepted (command, tick, source)", "#b03a2e", dy=0.14)
+arrow(ax, (7.9, 4.55), (4.1, 4.55), "get model | schema | gains | trace; alive/twin", "#555", dy=0.14)
+arrow(ax, (4.1, 4.2), (7.9, 2.35), "state, model, alive/twin", "#b03a2e", dy=0.2)
 arrow(ax, (10.6, 2.6), (10.6, 4.1), "alive/viewer,\nviewer/info (URL)", "#555")
 arrow(ax, (6.9, 1.6), (8.6, 4.1), "REST 20 Hz + WebSocket", "#1f5fa8", dy=0.0)
 arrow(ax, (7.45, 0.8), (7.9, 0.8), "", "#2e7d32")
