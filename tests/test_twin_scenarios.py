@@ -96,3 +96,16 @@ def test_cli_prints_one_json_line_of_metrics(tmp_path, capsys):
     line = json.loads(out[0])
     assert line["scenario"] == "standstill" and line["passed"] is True
     assert len(line["plots"]) == 3 and all((tmp_path / p.split("/")[-1]).exists() for p in line["plots"])
+
+
+@pytest.mark.parametrize("variation", [
+    {"rider_mass_kg": 45.0}, {"rider_mass_kg": 110.0}, {"cog_height_offset_m": 0.05}, {"cog_height_offset_m": -0.05},
+    {"rider_mass_kg": 110.0, "cog_height_offset_m": 0.05},
+], ids=["rider_45kg", "rider_110kg", "cog_up_5cm", "cog_down_5cm", "rider_110kg_cog_up_5cm"])
+def test_the_ride_passes_its_bars_on_a_plant_the_controller_is_not_told_about(variation):
+    from control.config import OUTRIGGER_LIMIT_RAD
+    from twin.scenarios.library import ride
+
+    result = ride(0, **variation)  # the controller keeps believing the nominal 70 kg rider and CoG
+    assert result.passed, {k: v for k, v in result.checks.items() if not v}
+    assert result.metrics["max_abs_roll_rad"] < 0.7 * OUTRIGGER_LIMIT_RAD
