@@ -24,7 +24,7 @@ def _ride(service: Service, seconds: float) -> float:
 def run(short: bool = False) -> dict:
     seconds = 8.0 if short else 60.0
     with tempfile.TemporaryDirectory() as out:
-        s = Service()
+        s = Service(extra=["--record-dir", out])
         try:
             s.wait_online()
             time.sleep(1.0)

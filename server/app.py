@@ -123,7 +123,7 @@ class Limits(BaseModel):
 
 
 def create_app(bridge: ZenohBridge, token: str | None = None, host: str | None = None,
-               record_dir: str | None = None) -> FastAPI:
+               record_dir: str | None = None, record_now: bool = False) -> FastAPI:
     """The API. `host`: the address it is bound to, allowed as a Host header beside loopback (server/guard.py)."""
     app = FastAPI(
         title="Koraidon twin API",
@@ -422,7 +422,7 @@ def create_app(bridge: ZenohBridge, token: str | None = None, host: str | None =
     def record_status() -> RecordStatus:
         return RecordStatus(**recorder.status())
 
-    if record_dir is not None:
+    if record_now:
         @app.on_event("startup")
         def _record_from_the_start() -> None:
             def later():  # the twin may still be starting

@@ -181,6 +181,8 @@ def build_children(args) -> list[Child]:
         api += ["--foxglove", str(args.foxglove)]
     if getattr(args, "record", None):
         api += ["--record", os.path.abspath(args.record)]
+    elif getattr(args, "record_dir", None):
+        api += ["--record-dir", os.path.abspath(args.record_dir)]
     children = [Child("twin", twin), Child("api", api)]
     if not args.no_viewer and importlib.util.find_spec("web_panels.viewer") is not None:
         viewer = [py, "-m", "web_panels.viewer", "--host", args.viewer_host, "--port", str(args.viewer_port),

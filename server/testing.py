@@ -39,8 +39,13 @@ class Service:
         self.endpoint = f"tcp/127.0.0.1:{self.zenoh_port}"
         self.prefix = prefix
         self.base = f"http://127.0.0.1:{self.port}"
+        # Recordings of a test service go to a temporary directory, never into the checkout.
+        self._records = tempfile.TemporaryDirectory(prefix="koraidon-rec-")
+        extra = list(extra or [])
+        if "--record" not in extra and "--record-dir" not in extra:
+            extra += ["--record-dir", self._records.name]
         argv = [sys.executable, "-m", "server", "--port", str(self.port), "--endpoint", self.endpoint,
-                "--viewer-port", str(self.viewer_port), "--prefix", prefix] + (extra or [])
+                "--viewer-port", str(self.viewer_port), "--prefix", prefix] + extra
         if not viewer:
             argv.append("--no-viewer")
         self.log: list[str] = []
@@ -129,6 +134,7 @@ class Service:
         for p in alive:
             p.kill()
         self.client.close()
+        self._records.cleanup()
         return time.monotonic() - t0 if not alive else float("inf")
 
 

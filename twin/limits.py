@@ -25,4 +25,6 @@ PUSH_FORCE_MAX_N = 2000.0  # per component: a strong shove
 PUSH_DURATION_RANGE_S = (0.001, 1.0)
 STEP_DURATION_MAX_S = 600.0
 COMMAND_MAX_BYTES = 4096  # a Zenoh command larger than this is rejected unread
-from control.watchdog import WATCHDOG_S  # noqa: E402,F401 (the dead-man's default; python -m twin --watchdog-s)
+import control.watchdog as _watchdog  # noqa: E402
+
+WATCHDOG_S = _watchdog.WATCHDOG_S  # the dead-man's default (python -m twin --watchdog-s)
