@@ -128,12 +128,12 @@ class Controller:
         )
         self.gain_schedule = GainSchedule(Gains.from_config(config))  # live tuning (control/gains.py)
         self._applied_gains: Gains | None = None
-        self._apply_gains(self.gain_schedule.current)
         self.ik = {
             j: LevenbergMarquardtIK(geometry.forelimb if j in FORELIMBS else geometry.hindlimb, track_pitch=j in FORELIMBS)
             for j in LIMBS
         }
         self.reset()
+        self._apply_gains(self.gain_schedule.current)  # k_xi, the poles and the VEF's gains
 
     # -- state ---------------------------------------------------------------------------
     def reset(self, standstill_sign: float = 1.0, joint_pos_rad: dict | None = None) -> None:
@@ -191,8 +191,7 @@ class Controller:
         self.k_xi = standstill.k_xi_for_dcm_pole(g.omega_rps, gains.standstill_pole)
         self.lambdas = gains.locomotion_poles
         self.envelope.set_gains(gains.locomotion_poles, gains.envelope_margin * g.outrigger_rad)
-        if hasattr(self, "vef"):
-            self.vef.k_dob_per_s, self.vef.k_vef_per_s = gains.k_dob, gains.k_vef
+        self.vef.k_dob_per_s, self.vef.k_vef_per_s = gains.k_dob, gains.k_vef
         self._applied_gains = gains
 
     # -- one control tick ------------------------------------------------------------------

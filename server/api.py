@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import argparse
-import ipaddress
 import os
 import sys
 
@@ -11,16 +10,10 @@ import uvicorn
 
 from twin.bus import DEFAULT_ENDPOINT, DEFAULT_PREFIX
 
+from server.guard import is_loopback
+
 TOKEN_ENV = "KORAIDON_TOKEN"
 
-
-def is_loopback(host: str) -> bool:
-    if host == "localhost":
-        return True
-    try:
-        return ipaddress.ip_address(host).is_loopback
-    except ValueError:
-        return False
 
 
 def resolve_token(host: str, token: str | None) -> str | None:

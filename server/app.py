@@ -5,7 +5,6 @@ from __future__ import annotations
 import asyncio
 import hmac
 import json
-import math
 import threading
 import time
 from pathlib import Path
@@ -79,9 +78,13 @@ class ValidationFailed(BaseModel):
     errors: list[ValidationItem]
 
 
-def _unprocessable(field: str, msg: str) -> JSONResponse:
-    """A 422 in the shape FastAPI's own validation errors have here (ValidationFailed)."""
-    return JSONResponse(status_code=422, content={"detail": f"{field}: {msg}", "errors": [{"loc": ["query", field], "msg": msg, "type": "value_error"}]})
+class Unprocessable(Exception):
+    """A request valid for its schema that the service still cannot take (an unstable gain set):
+    answered 422 in the shape of every other 422 here (ValidationFailed)."""
+
+    def __init__(self, loc: list[str], msg: str, kind: str) -> None:
+        super().__init__(msg)
+        self.item = {"loc": loc, "msg": msg, "type": kind}
 
 
 def _doc(status: int, text: str, model=ErrorBody) -> dict:
@@ -158,6 +161,10 @@ def create_app(bridge: ZenohBridge, token: str | None = None, host: str | None =
         # The offending input is left out: a NaN or a 400-digit number cannot be re-encoded as JSON.
         errors = [{"loc": [str(x) for x in e.get("loc", ())], "msg": str(e.get("msg")), "type": str(e.get("type"))} for e in exc.errors()]
         return JSONResponse(status_code=422, content={"detail": error_text(exc), "errors": errors})
+
+    @app.exception_handler(Unprocessable)
+    async def _unprocessable(request: Request, exc: Unprocessable):
+        return JSONResponse(status_code=422, content={"detail": exc.item["msg"], "errors": [exc.item]})
 
     @app.get("/api/health", response_model=Health, tags=["status"], dependencies=guarded, responses=_GUARD)
     def health() -> Health:
@@ -322,8 +329,7 @@ def create_app(bridge: ZenohBridge, token: str | None = None, host: str | None =
         if answer is None:
             raise HTTPException(503, "twin offline: no answer to the gains request")
         if not answer.get("accepted"):
-            err = str(answer.get("error"))
-            return JSONResponse(status_code=422, content={"detail": err, "errors": [{"loc": ["body"], "msg": err, "type": "unstable_gains"}]})
+            raise Unprocessable(["body"], str(answer.get("error")), "unstable_gains")
         return GainsAccepted(gains=answer["gains"])
 
     @app.post("/api/gains", response_model=GainsAccepted, tags=["gains"], dependencies=guarded, responses=_WRITE)
@@ -351,9 +357,6 @@ def create_app(bridge: ZenohBridge, token: str | None = None, host: str | None =
         span = bridge.history.span()
         if span is None:
             raise HTTPException(503, "no history yet: no state from the twin")
-        for name, v in (("t_from", t_from), ("t_to", t_to)):
-            if v is not None and not math.isfinite(v):
-                return _unprocessable(name, "must be a finite number of seconds")
         a = span[0] if t_from is None else max(span[0], t_from)
         b = span[1] if t_to is None else min(span[1], t_to)
         if b > a and (b - a) * rate_hz > HISTORY_MAX_STATES:
@@ -371,33 +374,26 @@ def create_app(bridge: ZenohBridge, token: str | None = None, host: str | None =
 
     @app.get("/api/history", response_model=HistoryWindow, tags=["history"], dependencies=guarded,
              responses={**_GUARD, **_doc(422, "a window or rate out of range", ValidationFailed), **_doc(503, "no history yet")})
-    def history(t_from: Optional[float] = Query(None, description="s, simulated (default: the oldest held)"),
-                t_to: Optional[float] = Query(None, description="s, simulated (default: the newest)"),
+    def history(t_from: Optional[float] = Query(None, allow_inf_nan=False, description="s, simulated (default: the oldest held)"),
+                t_to: Optional[float] = Query(None, allow_inf_nan=False, description="s, simulated (default: the newest)"),
                 rate_hz: float = Query(10.0, gt=0.0, le=100.0, description="states per simulated second")) -> HistoryWindow:
         """The states of a window of the last 10 minutes (what the dashboard's timeline shows), within
         what is held; a long window comes downsampled to at most 20000 states."""
-        w = _window(t_from, t_to, rate_hz)
-        if isinstance(w, Response):
-            return w
-        a, b, rate = w
+        a, b, rate = _window(t_from, t_to, rate_hz)
         return HistoryWindow(t_from=a, t_to=b, rate_hz=rate, states=bridge.history.window(a, b, rate) if b >= a else [])
 
     @app.get("/api/history.mcap", tags=["history"], dependencies=guarded, response_class=Response,
              responses={200: {"content": {"application/octet-stream": {}}, "description": "an MCAP file"},
                         **_GUARD, **_doc(422, "a window or rate out of range", ValidationFailed), **_doc(503, "no history yet")})
-    def history_mcap(t_from: Optional[float] = Query(None), t_to: Optional[float] = Query(None),
+    def history_mcap(t_from: Optional[float] = Query(None, allow_inf_nan=False), t_to: Optional[float] = Query(None, allow_inf_nan=False),
                      rate_hz: float = Query(100.0, gt=0.0, le=100.0)) -> Response:
         """A window of the history as an MCAP file (the dashboard's "Download this window")."""
-        w = _window(t_from, t_to, rate_hz)
-        if isinstance(w, Response):
-            return w
-        a, b, rate = w
+        a, b, rate = _window(t_from, t_to, rate_hz)
         body = window_mcap(bridge.history.window(a, b, rate, raw=True) if b >= a else [], topics)
         name = f"koraidon-window-{a:.1f}-{b:.1f}.mcap"
         return Response(body, media_type="application/octet-stream", headers={"content-disposition": f'attachment; filename="{name}"'})
 
     recorder = Recorder(lambda: bridge.session, topics, record_dir or DEFAULT_RECORD_DIR)
-    app.state.recorder = recorder
 
     class RecordStatus(BaseModel):
         recording: bool

@@ -4,19 +4,15 @@ from __future__ import annotations
 
 import collections
 import json
-import re
 import threading
 import time
 
 import zenoh
 
-from server.history import History
+from server.history import History, state_time
 from twin.bus import DEFAULT_ENDPOINT, DEFAULT_PREFIX, BackgroundSession, Topics, encode, zenoh_config
 
 ONLINE_MAX_STATE_AGE_S = 1.0
-
-
-_T_FIELD = re.compile(rb'"t":\s*(-?[0-9.eE+-]+)')
 
 
 class ZenohBridge:
@@ -59,9 +55,9 @@ class ZenohBridge:
             self._state_raw = raw
             self._state = None  # parsed lazily by readers
             self._state_received = time.monotonic()
-        m = _T_FIELD.search(raw, 0, 200)  # the encoder writes "t" near the start; no full parse at 100 Hz
-        if m is not None:
-            self.history.add(raw, float(m.group(1)))
+        t = state_time(raw)
+        if t is not None:
+            self.history.add(raw, t)
         for listener in self.state_listeners:
             listener(raw)
 

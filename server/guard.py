@@ -19,9 +19,12 @@ and Chrome's DevTools endpoint do, this pure ASGI middleware refuses:
 
 from __future__ import annotations
 
+import ipaddress
 import json
 import time
 from urllib.parse import urlsplit
+
+from twin.ratelimit import TokenBucket
 
 LOOPBACK_NAMES = ("127.0.0.1", "localhost", "::1")
 WRITE_METHODS = ("POST", "PUT", "PATCH", "DELETE")
@@ -31,24 +34,29 @@ WS_HANDSHAKES_PER_S = 20.0  # per address: every handshake is a new connection, 
 
 
 class ClientBuckets:
-    """One token bucket per client (address, port); take() says whether this request may pass."""
+    """One token bucket (twin/ratelimit.py) per client key; take() says whether this request may pass."""
 
     def __init__(self, per_s: float, max_clients: int = 1024) -> None:
         self.per_s, self.max_clients = per_s, max_clients
-        self.buckets: dict[tuple, list[float]] = {}
+        self.buckets: dict[tuple, TokenBucket] = {}
 
     def take(self, client: tuple, now: float) -> bool:
         b = self.buckets.get(client)
         if b is None:
             if len(self.buckets) >= self.max_clients:
                 self.buckets.clear()  # bounded memory; a forgotten client starts with a full bucket
-            b = self.buckets[client] = [self.per_s, now]
-        b[0] = min(self.per_s, b[0] + (now - b[1]) * self.per_s)
-        b[1] = now
-        if b[0] < 1.0:
-            return False
-        b[0] -= 1.0
+            b = self.buckets[client] = TokenBucket(self.per_s, now)
+        return b.take(now) is not None
+
+
+def is_loopback(host: str) -> bool:
+    """An address to bind to that only this machine can reach (127.0.0.0/8, ::1, localhost)."""
+    if host == "localhost":
         return True
+    try:
+        return ipaddress.ip_address(host).is_loopback
+    except ValueError:
+        return False
 
 
 def host_name(host_header: str) -> str:

@@ -13,10 +13,22 @@ from __future__ import annotations
 import bisect
 import collections
 import json
+import re
 import threading
 import zlib
 
 BLOCK_STATES = 100
+_T_FIELD = re.compile(rb'"t":\s*(-?[0-9.eE+-]+)')
+
+
+def state_time(raw: bytes) -> float | None:
+    """The simulated time of a published state without parsing it (the encoder writes "t"
+    near the start): what the 100 Hz per-message paths (history, recorder) need of it."""
+    m = _T_FIELD.search(raw, 0, 200)
+    try:
+        return float(m.group(1)) if m is not None else None
+    except ValueError:
+        return None
 
 
 class History:

@@ -7,9 +7,10 @@ that already carry JSON, so it only needs a container writer with JSON Schema ch
 `mcap` is small, pure Python and has the reader the tests use. Foxglove opens the files as they
 are: every channel is JSON with a JSON Schema, named after its Zenoh key (`koraidon/state`, ...).
 
-Crash safety: messages go into ZSTD chunks of CHUNK_BYTES, each written whole to an unbuffered
-file as it fills, so a file cut off by a crash keeps everything up to its last chunk (MCAP
-readers recover a file without its summary). Files rotate at `max_bytes`.
+Crash safety: messages go into ZSTD chunks of CHUNK_BYTES; a chunk, larger than the file's
+buffer, goes to the operating system as soon as it is full, so a file cut off by a crash keeps
+everything up to its last chunk (MCAP readers recover a file without its summary). Files rotate
+at `max_bytes`.
 """
 
 from __future__ import annotations
@@ -21,6 +22,7 @@ from pathlib import Path
 
 from mcap.writer import CompressionType, Writer
 
+from server.history import state_time
 from twin.bus import Topics
 from twin.contract import state_schema
 from twin.campaign.trace import project_version
@@ -36,7 +38,9 @@ ACCEPTED_SCHEMA = {
 
 
 def _utc_stamp() -> str:
-    return time.strftime("%Y%m%dT%H%M%SZ", time.gmtime()) + f"{time.time() % 1:.3f}"[1:].replace(".", "")
+    """20261214T051322.417Z: to the millisecond, so that a quick stop-and-start gets a new file."""
+    t = time.time()
+    return time.strftime("%Y%m%dT%H%M%S", time.gmtime(t)) + f".{int(t * 1000) % 1000:03d}Z"
 
 
 class Recorder:
@@ -99,7 +103,7 @@ class Recorder:
     # -- writing ---------------------------------------------------------------------------
     def _open_locked(self, session) -> None:
         path = self.directory / f"koraidon-{_utc_stamp()}.mcap"
-        self._file = _WholeWrites(open(path, "wb", buffering=0))  # each chunk reaches the file as it is written
+        self._file = open(path, "wb")  # buffered: only the small records between chunks wait in it
         w = Writer(self._file, chunk_size=CHUNK_BYTES, compression=CompressionType.ZSTD)
         w.start(profile="", library=f"koraidon-twin {project_version()}")
         schema = lambda name, doc: w.register_schema(name, "jsonschema", json.dumps(doc).encode())  # noqa: E731
@@ -141,10 +145,8 @@ class Recorder:
         with self._lock:
             if self._writer is None or key not in self._channels:
                 return
-            try:
-                sim_ns = int(json.loads(data).get("t", 0.0) * 1e9) if key != self.topics.events else now
-            except (ValueError, AttributeError, TypeError):
-                sim_ns = now
+            t = state_time(data) if key != self.topics.events else None
+            sim_ns = now if t is None else int(t * 1e9)
             self._writer.add_message(self._channels[key], log_time=now, data=data, publish_time=sim_ns)
             self.messages += 1
             if self._file.tell() > self.max_bytes:  # rotate: the next file starts with the model and config again
@@ -163,29 +165,6 @@ class Recorder:
     def close(self) -> None:
         if self._writer is not None:
             self.stop()
-
-
-class _WholeWrites:
-    """An unbuffered file whose write() writes everything (raw FileIO may write less than asked)."""
-
-    def __init__(self, raw) -> None:
-        self.raw = raw
-
-    def write(self, data) -> int:
-        view = memoryview(data)
-        while view:
-            n = self.raw.write(view)
-            view = view[n:]
-        return len(data)
-
-    def tell(self) -> int:
-        return self.raw.tell()
-
-    def flush(self) -> None:
-        pass
-
-    def close(self) -> None:
-        self.raw.close()
 
 
 def _config_of(trace_doc: dict) -> dict:

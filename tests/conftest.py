@@ -28,3 +28,22 @@ def service():
     finally:
         took = s.stop()
         assert took < 5.0, f"launcher took {took:.1f} s to stop:\n{s.logs()}"
+
+
+@pytest.fixture(scope="module")
+def zenoh_client(service):
+    """A Zenoh client session on the module's service and the events it has heard (a list that grows)."""
+    import json
+    import time
+
+    import zenoh
+
+    from twin.bus import Topics, zenoh_config
+
+    session = zenoh.open(zenoh_config(connect=[service.endpoint]))
+    events: list = []
+    sub = session.declare_subscriber(Topics(service.prefix).events, lambda s: events.append(json.loads(s.payload.to_bytes())))
+    time.sleep(0.5)
+    yield session, events
+    sub.undeclare()
+    session.close()

@@ -9,13 +9,11 @@ import json
 import time
 
 import httpx
-import pytest
 import websockets
-import zenoh
 from websockets.exceptions import InvalidStatus
 
 from server.guard import RATE_PER_S, WS_HANDSHAKES_PER_S, ClientBuckets
-from twin.bus import Topics, zenoh_config
+from twin.bus import Topics
 from twin.service import REJECTION_EVENTS_PER_S, RateBudget
 
 
@@ -77,17 +75,6 @@ def test_websocket_handshakes_past_the_rate_get_429_and_its_messages_are_limited
         return None
 
     assert "messages per second" in (asyncio.run(chatty()) or "")
-
-
-@pytest.fixture
-def zenoh_client(service):
-    session = zenoh.open(zenoh_config(connect=[service.endpoint]))
-    events: list = []
-    sub = session.declare_subscriber(Topics(service.prefix).events, lambda s: events.append(json.loads(s.payload.to_bytes())))
-    time.sleep(0.5)
-    yield session, events
-    sub.undeclare()
-    session.close()
 
 
 def test_a_zenoh_flood_at_1000_per_second_keeps_real_time_and_the_latest_command_wins(service, zenoh_client):

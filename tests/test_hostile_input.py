@@ -4,15 +4,12 @@ Python API (ValueError naming the field); none of them changes the twin or stops
 
 from __future__ import annotations
 
-import json
 import math
 import time
 
 import httpx
 import pytest
-import zenoh
 
-from twin.bus import Topics, zenoh_config
 
 BIG = b"9" * 400
 # (case, REST path, Zenoh key suffix, raw JSON body, the field the answer must name)
@@ -63,17 +60,6 @@ def test_rest_answers_422_naming_the_field(service, case, path, suffix, raw, fie
     assert r.status_code == 422, r.text
     assert field in r.json()["detail"], r.json()["detail"]
     _unchanged(service.state())
-
-
-@pytest.fixture(scope="module")
-def zenoh_client(service):
-    session = zenoh.open(zenoh_config(connect=[service.endpoint]))
-    events: list = []
-    sub = session.declare_subscriber(Topics(service.prefix).events, lambda s: events.append(json.loads(s.payload.to_bytes())))
-    time.sleep(0.5)
-    yield session, events
-    sub.undeclare()
-    session.close()
 
 
 @pytest.mark.parametrize("case,path,suffix,raw,field", TABLE, ids=IDS)

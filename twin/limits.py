@@ -5,9 +5,7 @@ import math
 
 def finite_number(value) -> float:
     """A real number as a float: not a bool, not a string, finite, of sensible size; else ValueError."""
-    if isinstance(value, bool) or not isinstance(value, (int, float)) and not hasattr(value, "__float__"):
-        raise ValueError(f"must be a number, got {type(value).__name__}")
-    if isinstance(value, (str, bytes)):
+    if isinstance(value, (bool, str, bytes)) or not hasattr(value, "__float__"):
         raise ValueError(f"must be a number, got {type(value).__name__}")
     try:
         v = float(value)  # a 400-digit integer overflows here

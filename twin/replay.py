@@ -23,7 +23,7 @@ from twin.bus import DEFAULT_ENDPOINT, DEFAULT_PREFIX, Topics, encode, zenoh_con
 
 
 def load(path: str) -> tuple[list, list, bytes | None]:
-    """(states as (t, bytes)), (events as (log_time, bytes)) and the model payload of a recording."""
+    """A recording's states as (t, bytes, log_time), its events as (log_time, bytes), and its model payload."""
     states, events, model = [], [], None
     with open(path, "rb") as f:
         for _, channel, message in make_reader(f).iter_messages():

@@ -35,6 +35,7 @@ from twin.commands import SCHEMA_VERSION, GainsCommand, RemoteCommand, RiderComm
 from control.gains import check_stable
 from control.watchdog import DeadMan
 from twin.limits import COMMAND_MAX_BYTES, WATCHDOG_S
+from twin.ratelimit import TokenBucket
 from twin.model_export import export_model
 from twin.twin import Twin
 
@@ -57,23 +58,7 @@ def _source(sample) -> str:
     return tag if tag in ("rest", "ws", "scenario") else "zenoh"
 
 
-class RateBudget:
-    """A token bucket of `per_s` with a burst of as many: take() returns the number of
-    refusals since the last success (0, 1, ...) when allowed, None when over budget."""
-
-    def __init__(self, per_s: float) -> None:
-        self.per_s, self.tokens, self.t, self.skipped = per_s, per_s, None, 0
-
-    def take(self, now: float) -> int | None:
-        if self.t is not None:
-            self.tokens = min(self.per_s, self.tokens + (now - self.t) * self.per_s)
-        self.t = now
-        if self.tokens < 1.0:
-            self.skipped += 1
-            return None
-        self.tokens -= 1.0
-        skipped, self.skipped = self.skipped, 0
-        return skipped
+RateBudget = TokenBucket  # rejection events and logs at a bounded rate (twin/ratelimit.py)
 
 
 class TwinService:
@@ -132,6 +117,7 @@ class TwinService:
         self.trace = InputTrace(Plant(rider=rider, terrain=self.terrain, seed=self.seed, vef=self.vef), 0.0,
                                 meta={"source": "service"})
         self.tick = 0
+        self._last_traced: dict = {}
         if old is not None:  # tuned gains survive a switch to or from the riderless robot
             sched = self.twin.controller.gain_schedule
             sched.start = sched.target = sched.current = old.controller.gain_schedule.target
@@ -185,8 +171,16 @@ class TwinService:
         query.reply(self.topics.trace, encode(doc))
 
     def _applied(self, channel: str, payload: dict, source: str) -> None:
-        """A command the twin applied: into the input trace, and on `<prefix>/accepted` with its source."""
-        self.trace.record(self.tick, channel, payload)
+        """A command the twin applied: into the input trace, and on `<prefix>/accepted` with its source.
+
+        The trace keeps a rider or remote command only when it differs from the channel's last one:
+        a held control is resent at 20 Hz and re-applying the same values changes nothing, so a
+        day of riding does not grow the trace by a command every 50 ms."""
+        if channel not in ("rider", "remote") or self._last_traced.get(channel) != payload:
+            self.trace.record(self.tick, channel, payload)
+            self._last_traced[channel] = payload
+        if channel == "reset":
+            self._last_traced.clear()  # a reset returns the inputs to neutral
         self._pub_accepted.put(encode({"schema": SCHEMA_VERSION, "tick": self.tick, "t": float(self.twin.data.time),
                                        "channel": channel, "payload": payload, "source": source}))
 

@@ -11,10 +11,8 @@ theta_cpg_rad, limb phases) are what the controller computed from its sensors.
 
 from __future__ import annotations
 
-from control.config import LIMBS
 from twin.contract import STATE_SCHEMA_VERSION  # the typed contract this dict follows
 
-LIMB_KEYS = LIMBS
 
 
 def build_state(tw) -> dict:

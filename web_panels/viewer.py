@@ -22,6 +22,7 @@ import zenoh
 
 from twin.bus import DEFAULT_ENDPOINT, DEFAULT_PREFIX, BackgroundSession, Topics, encode, zenoh_config
 from web_panels.scene import RobotScene, phase_dials_svg
+from server.guard import is_loopback
 from web_panels.view_guard import guarded_serve
 
 STALE_S = 1.0  # no state for this long: the view says stale
@@ -31,7 +32,12 @@ PANEL_HZ = 10.0
 
 
 class Viewer:
-    def __init__(self, host: str, port: int, endpoint: str, prefix: str) -> None:
+    def __init__(self, host: str = "127.0.0.1", port: int = 8080, endpoint: str = DEFAULT_ENDPOINT,
+                 prefix: str = DEFAULT_PREFIX) -> None:
+        if not is_loopback(host):
+            # viser serves its page and WebSocket with no token (its own default host is 0.0.0.0).
+            raise ValueError(f"refusing to bind the 3D view to {host}: it has no authentication; "
+                             "it binds to loopback only (reach it from elsewhere through an SSH tunnel)")
         self.topics = Topics(prefix)
         # viser starts its server on a thread of its own: keep our guard in place until it has bound.
         with guarded_serve(host):
@@ -246,13 +252,10 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--endpoint", default=DEFAULT_ENDPOINT)
     p.add_argument("--prefix", default=DEFAULT_PREFIX)
     args = p.parse_args(argv)
-    from server.api import is_loopback
-
-    if not is_loopback(args.host):
-        # viser serves its page and WebSocket with no token and no Host or Origin check.
-        raise SystemExit(f"refusing to bind the 3D view to {args.host}: it has no authentication; "
-                         "it binds to loopback only (reach it from elsewhere through an SSH tunnel)")
-    viewer = Viewer(args.host, args.port, args.endpoint, args.prefix)
+    try:
+        viewer = Viewer(args.host, args.port, args.endpoint, args.prefix)
+    except ValueError as exc:
+        raise SystemExit(str(exc)) from None
     stop = lambda *_: viewer.stop_event.set()  # noqa: E731
     signal.signal(signal.SIGTERM, stop)
     signal.signal(signal.SIGINT, stop)

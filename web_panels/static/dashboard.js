@@ -378,7 +378,7 @@ function renderStatus(s) {
 
 // ---- the timeline: the API server's last 10 minutes (GET /api/history) ----------------------
 // Dragging it freezes the live display at that moment (plots, status, footfalls); "Live" returns.
-const frozen = { buf: { t: [], roll: [], dr: [], vox: [], tau: [], stance: [] }, t: null, seq: 0 };
+const frozen = { buf: { t: [], roll: [], dr: [], vox: [], tau: [], stance: [] }, seq: 0 };
 async function historySpan() {
   try {
     const r = await fetch("/api/history/span", { headers: authHeaders() });
@@ -399,7 +399,7 @@ async function scrubTo(t) {
   const win = await r.json();
   const b = { t: [], roll: [], dr: [], vox: [], tau: [], stance: [] };
   for (const st of win.states) record(st, b);
-  frozen.buf = b; frozen.t = t;
+  frozen.buf = b;
   if (win.states.length) renderStatus(win.states[win.states.length - 1]);
   const dl = $("download-window");
   dl.href = `/api/history.mcap?t_from=${t0}&t_to=${t}`; dl.hidden = false;
