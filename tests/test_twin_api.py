@@ -72,12 +72,12 @@ def test_bad_input_raises_value_error_and_changes_nothing(tw, method, kwargs):
     tw.reset()
     tw.set_rider(lean_rad=0.05, throttle=0.0, steer=0.1)
     before_rider, before_remote = tw.rider_input, tw.remote
-    before_push = (tw._push_force.copy(), tw._push_until_s)
+    before_push = (tw.backend._push_force.copy(), tw.backend._push_until_s)
     t_before = tw.data.time
     with pytest.raises(ValueError):
         getattr(tw, method)(**kwargs)
     assert tw.rider_input == before_rider and tw.remote == before_remote
-    assert np.array_equal(tw._push_force, before_push[0]) and tw._push_until_s == before_push[1]
+    assert np.array_equal(tw.backend._push_force, before_push[0]) and tw.backend._push_until_s == before_push[1]
     assert tw.data.time == t_before
     s = tw.step(0.02)  # and it still runs
     assert np.isfinite(s["roll_rad"])
@@ -146,7 +146,7 @@ def test_sensor_noise_bias_and_latency_are_applied():
     # The controller sees the biased roll: P1y = -l_eq sin(roll + bias) at roll ~ 0.
     p1y = biased.controller.telemetry()["p1y_m"]
     assert p1y == pytest.approx(-biased.table1.l_eq_m * math.sin(0.01), rel=0.05)
-    assert biased.sensors._queue.maxlen == 4
+    assert biased.backend.sensors._queue.maxlen == 4
 
 
 def test_a_non_finite_simulation_state_resets_to_standstill_with_an_event():

@@ -181,12 +181,12 @@ class TwinService:
             self._last_traced[channel] = payload
         if channel == "reset":
             self._last_traced.clear()  # a reset returns the inputs to neutral
-        self._pub_accepted.put(encode({"schema": SCHEMA_VERSION, "tick": self.tick, "t": float(self.twin.data.time),
+        self._pub_accepted.put(encode({"schema": SCHEMA_VERSION, "tick": self.tick, "t": float(self.twin.time_s),
                                        "channel": channel, "payload": payload, "source": source}))
 
     # -- events ---------------------------------------------------------------------------
     def event(self, kind: str, **fields) -> None:
-        payload = {"schema": SCHEMA_VERSION, "type": kind, "t": float(self.twin.data.time), "wall_time": time.time()}
+        payload = {"schema": SCHEMA_VERSION, "type": kind, "t": float(self.twin.time_s), "wall_time": time.time()}
         payload.update(fields)
         self._pub_events.put(encode(payload))
         if kind in ("rejected", "watchdog", "nonfinite_reset"):
@@ -298,7 +298,7 @@ class TwinService:
         self.event("started", rider=self.twin.rider_present, speed=self.speed)
         wall0 = time.monotonic()
         tick = 0
-        rtf_wall, rtf_sim = wall0, self.twin.data.time
+        rtf_wall, rtf_sim = wall0, self.twin.time_s
         while not self.stop_event.is_set():
             now = time.monotonic()
             if duration_s is not None and now - wall0 >= duration_s:
@@ -324,8 +324,8 @@ class TwinService:
                 self.event(kind, **ev)
             self.publish_state(state)
             if now - rtf_wall >= 1.0:
-                self.stats["rtf"] = (self.twin.data.time - rtf_sim) / (now - rtf_wall)
-                rtf_wall, rtf_sim = now, self.twin.data.time
+                self.stats["rtf"] = (self.twin.time_s - rtf_sim) / (now - rtf_wall)
+                rtf_wall, rtf_sim = now, self.twin.time_s
             tick += 1
             target = wall0 + tick * self.dt_s / self.speed
             delay = target - time.monotonic()
@@ -335,7 +335,7 @@ class TwinService:
                 self.stats["late_ticks"] += 1
                 wall0 += -delay
             if self.paused:
-                rtf_sim = self.twin.data.time
+                rtf_sim = self.twin.time_s
 
     def close(self) -> None:
         for handle in (self._token, self._queryable, self._schema_queryable, self._gains_queryable, self._trace_queryable,

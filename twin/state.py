@@ -16,15 +16,14 @@ from twin.contract import STATE_SCHEMA_VERSION  # the typed contract this dict f
 
 
 def build_state(tw) -> dict:
-    d = tw.data
     t = tw.controller.telemetry()
     truth = tw.truth()
-    joints = tw.joint_positions()
-    omega_r = float(d.qvel[tw.rear_wheel_dof])
+    joints = truth["joints"]
+    omega_r = truth["omega_r_rps"]
     env = tw.controller.envelope.status
     return {
         "schema": STATE_SCHEMA_VERSION,
-        "t": float(d.time),
+        "t": truth["t"],
         "seq": int(tw.seq),
         "mode": t["mode"],
         "gait": t["gait"],
@@ -59,8 +58,8 @@ def build_state(tw) -> dict:
         },
         "gains": tw.controller.gain_schedule.current.as_dict(),
         "fallen": t["mode"] == "fallen",
-        "outrigger_contact": tw.outrigger_contact,
-        "outrigger_events": int(tw.outrigger_events),
+        "outrigger_contact": truth["outrigger_contact"],
+        "outrigger_events": truth["outrigger_events"],
         "outrigger_limit_rad": float(tw.table1.outrigger_angle_rad),
         "rider": {
             "present": tw.rider_present,
@@ -72,6 +71,6 @@ def build_state(tw) -> dict:
         "remote": {"enabled": tw.remote.enabled, "p1yd_m": tw.remote.p1yd_m,
                    "throttle": tw.remote.throttle, "steer": tw.remote.steer},
         "support": bool(tw.support_requested),
-        "base": {"pos_m": [float(x) for x in d.qpos[0:3]], "quat_wxyz": [float(x) for x in d.qpos[3:7]]},
+        "base": {"pos_m": truth["base_pos_m"], "quat_wxyz": truth["base_quat_wxyz"]},
         "joints": joints,
     }

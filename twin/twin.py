@@ -16,18 +16,16 @@ from __future__ import annotations
 
 import dataclasses
 import functools
-import math
 
 import mujoco
-import numpy as np
 
 from control.config import ControlConfig
 from control.controller import Controller, RemoteCommand
-from control.rotations import roll_pitch_yaw
 from twin.geometry import robot_geometry
 from twin.model.loader import DEFAULT_RIDER_MASS_KG, RIDER_MASS_RANGE_KG, load_model
 from twin.model.table1 import table1
-from twin.sensors import SensorConfig, SensorLayer
+from twin.backend import MujocoBackend
+from twin.sensors import SensorConfig
 from twin.state import STATE_SCHEMA_VERSION, build_state
 
 from twin.limits import (  # noqa: E402
@@ -57,6 +55,9 @@ def nominal_geometry(rider: bool, rider_mass_kg: float):
     """What the controller believes: the nominal robot (flat, design CoG) with the rider it was told of."""
     model = load_model(rider=rider, rider_mass_kg=rider_mass_kg)
     return robot_geometry(model, table1(model))
+
+
+PLANTS = ("inprocess", "process")  # the MuJoCo plant in this process, or in its own behind Zenoh
 
 
 @dataclasses.dataclass
@@ -93,62 +94,85 @@ class Twin:
         cog_height_offset_m: float = 0.0,
         sensors: SensorConfig | None = None,
         control: ControlConfig | None = None,
+        plant: str = "inprocess",
+        plant_session=None,
+        plant_prefix: str = "koraidon",
     ) -> None:
         if not isinstance(seed, int) or isinstance(seed, bool):
             raise ValueError(f"seed must be an int, got {seed!r}")
+        if plant not in PLANTS:
+            raise ValueError(f"plant must be one of {list(PLANTS)}, got {plant!r}")
         self.rider_present = bool(rider)
         self.terrain = terrain
         self.seed = seed
-        self.model = load_model(rider=self.rider_present, rider_mass_kg=rider_mass_kg, terrain=terrain,
-                                cog_height_offset_m=cog_height_offset_m)
-        self.data = mujoco.MjData(self.model)
-        self.table1 = table1(self.model)  # the plant's (published as its truth)
+        self.plant = plant
         self.rider_mass_kg = float(rider_mass_kg)
         self.cog_height_offset_m = float(cog_height_offset_m)
         believed = _check("controller_rider_mass_kg", controller_rider_mass_kg, *RIDER_MASS_RANGE_KG)
+        self.sensor_config = sensors or SensorConfig()
+        plant_args = dict(rider=self.rider_present, terrain=terrain, seed=seed, rider_mass_kg=rider_mass_kg,
+                          cog_height_offset_m=cog_height_offset_m, sensors=self.sensor_config)
+        if plant == "inprocess":
+            self.backend = MujocoBackend(**plant_args)
+        else:  # the MuJoCo plant in its own process, behind the robot-level Zenoh messages (twin/plant.py)
+            from twin.plant import ZenohBackend
+
+            self.backend = ZenohBackend(plant_args, session=plant_session, prefix=plant_prefix)
+        self.table1 = self.backend.table1  # the plant's (published as its truth)
+        self.physics_dt_s = float(self.backend.model.opt.timestep)
         self.geometry = nominal_geometry(self.rider_present, believed)
         self.control_config = (control or ControlConfig()).replace(vef_enabled=bool(vef))
-        self.sensor_config = sensors or SensorConfig()
         # Balance control at balance_rate_hz (500 Hz default), physics at 1 kHz.
-        self.control_decimation = max(1, int(round(1.0 / (self.control_config.balance_rate_hz * self.model.opt.timestep))))
-        self.control_dt_s = self.control_decimation * self.model.opt.timestep
+        self.control_decimation = max(1, int(round(1.0 / (self.control_config.balance_rate_hz * self.physics_dt_s))))
+        self.control_dt_s = self.control_decimation * self.physics_dt_s
         self.controller = Controller(self.geometry, self.control_config, rider_present=self.rider_present)
-        self.sensors = SensorLayer(self.model, self.sensor_config, seed)
-        m = self.model
-        self._act = {m.actuator(i).name: i for i in range(m.nu)}
-        self._torso = m.body("torso").id
-        self._outrigger_ids = (m.geom("outrigger_left").id, m.geom("outrigger_right").id)
-        self._joint_names = [m.joint(i).name for i in range(m.njnt) if m.jnt_type[i] == mujoco.mjtJoint.mjJNT_HINGE]
-        self._joint_qadr = {n: int(m.joint(n).qposadr[0]) for n in self._joint_names}
-        self.rear_wheel_dof = int(m.joint("rear_wheel").dofadr[0])
         self.reset()
+
+    @property
+    def data(self) -> mujoco.MjData:
+        """The in-process plant's MjData (scenarios and tests look at it); none with plant="process"."""
+        if self.plant != "inprocess":
+            raise AttributeError("the plant runs in another process (plant='process'): there is no MjData here")
+        return self.backend.data
+
+    @property
+    def model(self) -> mujoco.MjModel:
+        """The plant's model (with plant="process", the same description loaded here, for the 3D view)."""
+        return self.backend.model
+
+    @property
+    def rear_wheel_dof(self) -> int:
+        return self.backend.rear_wheel_dof
+
+    @property
+    def _act(self) -> dict:
+        return self.backend.act
+
+    @property
+    def time_s(self) -> float:
+        """Simulated time, s."""
+        return self.backend.time_s
+
+    def close(self) -> None:
+        """Release the plant (its process, with plant="process")."""
+        self.backend.close()
 
     # -- commands ------------------------------------------------------------------------
     def reset(self, standstill_sign: float = 1.0) -> dict:
         """Standstill with the rear wheel at delta_r = +pi/2 (or -pi/2), everything at rest."""
-        key = "home" if standstill_sign >= 0 else "standing_minus"
-        mujoco.mj_resetDataKeyframe(self.model, self.data, self.model.keyframe(key).id)
-        mujoco.mj_forward(self.model, self.data)
-        self.sensors = SensorLayer(self.model, self.sensor_config, self.seed)
+        self.backend.reset(standstill_sign)
         # The IK starts from the measured motor angles, as on the robot.
-        measured = self.sensors.measure(self.data, 0.0, 0.0)
+        measured = self.backend.measure()
         self.controller.reset(standstill_sign=standstill_sign, joint_pos_rad=measured.joint_pos_rad)
         self.rider_input = RiderInput()
         self.remote = RemoteCommand()
         self.support_requested = False
-        self._push_force = np.zeros(3)
-        self._push_until_s = -1.0
-        self._pushed = False
-        self._last_targets = None
         self.seq = 0
         self._tick = 0
-        self.outrigger_events = 0
-        self._outrigger_contact = False
         self.events: list = []
         self._last_mode = self.controller.mode
         self._last_gait = self.controller.cpg.gait
-        self._apply(self.controller.step(self.sensors.measure(self.data, 0.0, 0.0), self.remote, self.model.opt.timestep))
-        self._bad_warnings = self._bad_state_warnings()
+        self.backend.apply(self.controller.step(self.backend.measure(), self.remote, self.physics_dt_s))
         return self.state()
 
     def set_rider(self, lean_rad: float = 0.0, throttle: float = 0.0, steer: float = 0.0) -> None:
@@ -159,6 +183,7 @@ class Twin:
         thr = _check("throttle", throttle, *UNIT_RANGE)
         st = _check("steer", steer, *UNIT_RANGE)
         self.rider_input = RiderInput(lean, thr, st)
+        self.backend.set_rider(lean, st, thr)
 
     def set_remote(self, p1yd_m: float = 0.0, throttle: float = 0.0, steer: float = 0.0, enabled: bool = False) -> None:
         """The wireless controller: P1yd (m, in P1YD_RANGE_M), throttle and steer in [-1, 1]."""
@@ -197,78 +222,45 @@ class Twin:
         for i, fi in enumerate(f):
             _check(f"force_n[{i}]", fi, -PUSH_FORCE_MAX_N, PUSH_FORCE_MAX_N)
         dur = _check("duration_s", duration_s, *PUSH_DURATION_RANGE_S)
-        self._push_force = np.array(f)
-        self._push_until_s = self.data.time + dur
+        self.backend.push(f, self.backend.time_s + dur)
 
     # -- simulation ----------------------------------------------------------------------
-    def _apply(self, cmd) -> None:
-        ctrl, a = self.data.ctrl, self._act
-        ctrl[a["front_steer"]] = cmd.front_steer_rad
-        ctrl[a["rear_steer"]] = cmd.rear_steer_rad
-        ctrl[a["rear_wheel"]] = cmd.rear_wheel_torque_nm
-        targets = cmd.joint_targets_rad
-        if targets is not self._last_targets:  # the limbs' targets change at the limb rate only
-            self._last_targets = targets
-            names = list(targets)
-            ctrl[[a[n] for n in names]] = [targets[n] for n in names]
-        if self.rider_present:
-            ctrl[a["rider_lean"]] = self.rider_input.lean_rad
-
-    def _physics_step(self) -> None:
-        d = self.data
-        pushing = d.time < self._push_until_s
-        if pushing or self._pushed:  # write the force only while it is on, and once to clear it
-            d.xfrc_applied[self._torso, :3] = self._push_force if pushing else 0.0
-            self._pushed = pushing
-        if self._tick % self.control_decimation == 0:
-            r = self.rider_input
-            s = self.sensors.measure(d, r.steer, r.throttle)
-            cmd = self.controller.step(s, self.remote, self.control_dt_s, self.support_requested)
-            self._apply(cmd)
-            self._check_contacts()  # at the control rate: an outrigger touch lasts far longer
-        self._tick += 1
-        mujoco.mj_step(self.model, d)
-
-    def _check_contacts(self) -> None:
-        d = self.data
-        ids = self._outrigger_ids
-        touching = d.ncon > 0 and any(g in ids for g in d.contact.geom[: d.ncon].ravel().tolist())
-        if touching and not self._outrigger_contact:
-            self.outrigger_events += 1
-            self.events.append({"type": "outrigger_contact", "t": d.time})
-        self._outrigger_contact = touching
-
     def step(self, duration_s: float = 0.01) -> dict:
         """Advance simulated time by duration_s (rounded to whole physics steps); return the state."""
         dur = _check("duration_s", duration_s, 0.0, STEP_DURATION_MAX_S)
-        n = int(round(dur / self.model.opt.timestep))
-        for _ in range(n):
-            self._physics_step()
+        n = int(round(dur / self.physics_dt_s))
+        dec, b = self.control_decimation, self.backend
+        while n > 0:
+            # Physics steps to the next control tick (or the end of this call), with the command held.
+            k = min(n, dec - self._tick % dec)
+            cmd = None
+            if self._tick % dec == 0:
+                cmd = self.controller.step(b.measure(), self.remote, self.control_dt_s, self.support_requested)
+            self._tick += k
+            n -= k
+            # Sample at the end when the next control tick falls inside this call: one message per tick.
+            b.apply(cmd, steps=k, measure_after=n > 0 and self._tick % dec == 0)
+        self.events.extend(b.drain_events())
         # MuJoCo resets the data itself on a bad qpos/qvel/qacc (and counts a warning);
         # either way the twin goes back to a clean standstill and says so.
-        bad = self._bad_state_warnings()
-        if bad != self._bad_warnings or not (np.all(np.isfinite(self.data.qpos)) and np.all(np.isfinite(self.data.qvel))):
+        if b.diverged():
             self.reset()
             self.events.append({"type": "nonfinite_reset", "t": 0.0})
         self._note_changes()
         self.seq += 1
         return self.state()
 
-    def _bad_state_warnings(self) -> int:
-        w = self.data.warning
-        return int(sum(w[int(k)].number for k in (mujoco.mjtWarning.mjWARN_BADQPOS, mujoco.mjtWarning.mjWARN_BADQVEL, mujoco.mjtWarning.mjWARN_BADQACC)))
-
     def _note_changes(self) -> None:
         mode, gait = self.controller.mode, self.controller.cpg.gait
         if mode != self._last_mode:
-            self.events.append({"type": "mode", "from": self._last_mode, "to": mode, "t": self.data.time})
+            self.events.append({"type": "mode", "from": self._last_mode, "to": mode, "t": self.backend.time_s})
             if mode == "fallen":
                 roll = self.controller.t.get("roll_rad", 0.0)
-                self.events.append({"type": "fallen", "t": self.data.time, "roll_rad": roll,
+                self.events.append({"type": "fallen", "t": self.backend.time_s, "roll_rad": roll,
                                     "message": f"the robot has fallen (roll {roll:+.2f} rad); drive off - reset to stand it up"})
             self._last_mode = mode
         if gait != self._last_gait:
-            self.events.append({"type": "gait", "from": self._last_gait, "to": gait, "t": self.data.time})
+            self.events.append({"type": "gait", "from": self._last_gait, "to": gait, "t": self.backend.time_s})
             self._last_gait = gait
 
     def drain_events(self) -> list:
@@ -278,25 +270,20 @@ class Twin:
     # -- state ---------------------------------------------------------------------------
     def truth(self) -> dict:
         """Simulator truth used for the state dict (never given to the controller)."""
-        d = self.data
-        quat = d.qpos[3:7].copy()
-        roll, pitch, yaw = roll_pitch_yaw(quat)
-        # World linear velocity of the trunk, in the heading frame.
-        vx, vy = d.qvel[0], d.qvel[1]
-        v_fwd = math.cos(yaw) * vx + math.sin(yaw) * vy
-        rot = d.xmat[self._torso].reshape(3, 3)
-        yaw_rate = float((rot @ d.qvel[3:6])[2])  # body angular velocity in the world, z
-        return {"roll_rad": roll, "pitch_rad": pitch, "yaw_rad": yaw, "yaw_rate_rps": yaw_rate, "v_fwd_mps": v_fwd}
+        return self.backend.truth()
 
     def joint_positions(self) -> dict:
         """Every named joint's position (rad), from the simulator."""
-        q = self.data.qpos
-        return {n: float(q[a]) for n, a in self._joint_qadr.items()}
+        return self.backend.truth()["joints"]
 
     @property
     def outrigger_contact(self) -> bool:
         """An outrigger touches the ground now."""
-        return bool(self._outrigger_contact)
+        return self.backend.truth()["outrigger_contact"]
+
+    @property
+    def outrigger_events(self) -> int:
+        return self.backend.truth()["outrigger_events"]
 
     def state(self) -> dict:
         return build_state(self)
