@@ -19,6 +19,8 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--prefix", default=DEFAULT_PREFIX)
     p.add_argument("--speed", type=float, default=1.0, help="simulated seconds per wall second")
     p.add_argument("--riderless", action="store_true")
+    p.add_argument("--plant", default="inprocess", choices=["inprocess", "process"],
+                   help="process: the MuJoCo plant in its own process, behind the robot-level Zenoh messages")
     p.add_argument("--watchdog-s", type=float, default=0.5, help="the twin's dead-man watchdog, wall seconds (also at --speed > 1)")
     p.add_argument("--token", default=None, help="required when --host is not loopback; prefer $KORAIDON_TOKEN (a command line is visible to every local user)")
     p.add_argument("--no-viewer", action="store_true", help="do not start the 3D view")

@@ -176,6 +176,8 @@ def build_children(args) -> list[Child]:
             "--watchdog-s", str(getattr(args, "watchdog_s", 0.5))]
     if args.riderless:
         twin.append("--riderless")
+    if getattr(args, "plant", "inprocess") != "inprocess":
+        twin += ["--plant", args.plant]
     api = [py, "-m", "server.api", "--host", args.host, "--port", str(args.port), "--endpoint", args.endpoint, "--prefix", args.prefix]
     if getattr(args, "foxglove", None) is not None:
         api += ["--foxglove", str(args.foxglove)]

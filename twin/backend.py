@@ -34,7 +34,7 @@ from control.controller import Commands, Sensors
 from control.rotations import roll_pitch_yaw
 from twin.model.loader import load_model
 from twin.model.table1 import table1
-from twin.sensors import SensorConfig, SensorLayer
+from twin.sensors import LIMB_AND_NECK_JOINTS, SensorConfig, SensorLayer
 
 
 class Backend(typing.Protocol):
@@ -131,6 +131,7 @@ class MujocoBackend:
         names = [m.joint(i).name for i in range(m.njnt) if m.jnt_type[i] == mujoco.mjtJoint.mjJNT_HINGE]
         self._joint_qadr = {n: int(m.joint(n).qposadr[0]) for n in names}
         self.rear_wheel_dof = int(m.joint("rear_wheel").dofadr[0])
+        self.commanded_joints = LIMB_AND_NECK_JOINTS  # the joint targets a Commands carries
         self.reset()
 
     # -- the world (simulated backends only) ------------------------------------------------

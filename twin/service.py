@@ -37,7 +37,7 @@ from control.watchdog import DeadMan
 from twin.limits import COMMAND_MAX_BYTES, WATCHDOG_S
 from twin.ratelimit import TokenBucket
 from twin.model_export import export_model
-from twin.twin import Twin
+from twin.twin import PLANTS, Twin
 
 log = logging.getLogger("twin.service")
 WATCHDOG_RANGE_S = (0.1, 60.0)
@@ -73,6 +73,7 @@ class TwinService:
         seed: int = 0,
         vef: bool = True,
         watchdog_s: float = WATCHDOG_S,
+        plant: str = "inprocess",
     ) -> None:
         if not (WATCHDOG_RANGE_S[0] <= watchdog_s <= WATCHDOG_RANGE_S[1]):
             raise ValueError(f"watchdog_s must be in {list(WATCHDOG_RANGE_S)}")
@@ -85,7 +86,9 @@ class TwinService:
         self.speed = speed
         self.dt_s = 1.0 / rate_hz
         self.terrain, self.seed, self.vef = terrain, seed, vef
-        self._build_twin(rider)
+        if plant not in PLANTS:
+            raise ValueError(f"plant must be one of {list(PLANTS)}")
+        self.plant, self.endpoint = plant, endpoint
         self.paused = False
         # Bounded: per key (channel) only the latest command since the last tick is kept, so a
         # flood costs a dict store per message, never a backlog (issue 14, floods).
@@ -96,6 +99,7 @@ class TwinService:
         self.deadman = DeadMan(watchdog_s)  # the dead-man's handle (control/watchdog.py)
         self.stop_event = threading.Event()
         self.session = zenoh.open(zenoh_config(listen=[endpoint]))
+        self._build_twin(rider)  # after the session: a plant process connects to its router
         self._pub_state = self.session.declare_publisher(self.topics.state)
         self._pub_events = self.session.declare_publisher(self.topics.events)
         self._sub = self.session.declare_subscriber(self.topics.cmd_any, self._on_command)
@@ -111,7 +115,11 @@ class TwinService:
     # -- twin -----------------------------------------------------------------------------
     def _build_twin(self, rider: bool) -> None:
         old = getattr(self, "twin", None)
-        self.twin = Twin(rider=rider, vef=self.vef, terrain=self.terrain, seed=self.seed)
+        if old is not None:
+            old.close()  # a plant process goes with its twin
+        self.twin = Twin(rider=rider, vef=self.vef, terrain=self.terrain, seed=self.seed, plant=self.plant,
+                         plant_session=self.session if self.plant == "process" else None, plant_endpoint=self.endpoint,
+                         plant_prefix=self.topics.prefix)
         # The input trace of this plant (twin/campaign/trace.py): every command the twin applied,
         # at the tick it applied it, so that any run (and any recording) can be re-simulated.
         self.trace = InputTrace(Plant(rider=rider, terrain=self.terrain, seed=self.seed, vef=self.vef), 0.0,
@@ -344,4 +352,5 @@ class TwinService:
                 handle.undeclare()
             except Exception:  # already gone at interpreter exit
                 pass
+        self.twin.close()
         self.session.close()

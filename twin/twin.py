@@ -81,6 +81,9 @@ class Twin:
         cog_height_offset_m: plant variation, the CoG moved up (+) or down; the controller is not told.
         sensors: noise / bias / latency of the sensor layer.
         control: controller configuration (its vef flag is overridden by `vef`).
+        plant: "inprocess" (MuJoCo here, the default) or "process": the plant in its own process,
+            reached only through the robot-level Zenoh messages (twin/plant.py); plant_session and
+            plant_endpoint share a running Zenoh router (the service's), else a private one is opened.
     """
 
     def __init__(
@@ -96,6 +99,7 @@ class Twin:
         control: ControlConfig | None = None,
         plant: str = "inprocess",
         plant_session=None,
+        plant_endpoint: str | None = None,
         plant_prefix: str = "koraidon",
     ) -> None:
         if not isinstance(seed, int) or isinstance(seed, bool):
@@ -117,7 +121,7 @@ class Twin:
         else:  # the MuJoCo plant in its own process, behind the robot-level Zenoh messages (twin/plant.py)
             from twin.plant import ZenohBackend
 
-            self.backend = ZenohBackend(plant_args, session=plant_session, prefix=plant_prefix)
+            self.backend = ZenohBackend(plant_args, session=plant_session, endpoint=plant_endpoint, prefix=plant_prefix)
         self.table1 = self.backend.table1  # the plant's (published as its truth)
         self.physics_dt_s = float(self.backend.model.opt.timestep)
         self.geometry = nominal_geometry(self.rider_present, believed)
