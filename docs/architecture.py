@@ -33,7 +33,7 @@ ax.set_title("Koraidon twin: processes (started by `make run` = python -m server
 ax.set_ylim(0, 7.3)
 
 box(ax, 0.3, 4.1, 3.8, 2.7, "twin  (python -m twin)", [
-    "Twin: MuJoCo physics at 1 kHz", "control/: balance 500 Hz,", "  limbs and neck 200 Hz (numpy)",
+    "Twin: MuJoCo physics at 1 kHz (or plant)", "control/: balance 500 Hz,", "  limbs and neck 200 Hz (numpy)",
     "sensor layer: noise, bias, latency", "paced to wall time (--speed)", "Zenoh router tcp/127.0.0.1:7447",
     "dead-man 0.5 s (control/watchdog.py)", "input trace; latest command per tick",
     "queryables: model, schema, gains, trace"], "#fde2dc")
@@ -63,7 +63,12 @@ arrow(ax, (10.6, 2.6), (10.6, 4.1), "alive/viewer,\nviewer/info (URL)", "#555")
 arrow(ax, (6.9, 1.6), (8.6, 4.1), "REST 20 Hz + WebSocket", "#1f5fa8", dy=0.0)
 arrow(ax, (7.45, 0.8), (7.9, 0.8), "", "#2e7d32")
 ax.text(7.7, 0.55, "viser ws", fontsize=7.5, color="#2e7d32", ha="center")
-arrow(ax, (2.2, 2.6), (2.2, 4.1), "spawns, watches", "#666")
+arrow(ax, (3.75, 2.6), (3.75, 4.1), "spawns,\nwatches", "#666")
+box(ax, 0.3, 2.8, 2.75, 0.85, "plant (--plant process)", ["python -m twin.plant: MuJoCo,", "sensor layer; lock-step"], "#fbeee6")
+arrow(ax, (0.75, 3.65), (0.75, 4.1), "", "#8e44ad")
+arrow(ax, (1.35, 4.1), (1.35, 3.65), "", "#8e44ad")
+ax.text(1.5, 3.88, "robot/sensors (up), robot/commands,\nsim/plant (down): docs/ROBOT_INTERFACE.md", fontsize=6.8, color="#8e44ad",
+        va="center", ha="left", bbox=dict(fc="white", ec="none", alpha=0.85, pad=1))
 ax.text(6.0, 7.0, "Zenoh: twin = router listening on loopback; api, viewer, launcher = clients; multicast and gossip scouting off.",
         ha="center", fontsize=8.5, style="italic")
 fig.savefig(OUT, dpi=110, bbox_inches="tight")

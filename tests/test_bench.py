@@ -6,7 +6,7 @@ import json
 
 import pytest
 
-from bench import campaign, flood, latency, load, loop, memory, recording
+from bench import campaign, flood, latency, load, loop, memory, plant, recording
 from bench.common import RESULTS
 
 
@@ -70,3 +70,11 @@ def test_recording_benchmark_compares_real_time_with_and_without_recording():
     data = _result("recording")
     assert data["rtf_ratio_recording_over_not"] == pytest.approx(res["rtf_recording"] / res["rtf_without_recording"], rel=1e-9)
     assert data["messages"] > 100 * data["seconds_each"] * 0.9 and data["file_bytes"] > 0
+
+
+def test_plant_benchmark_compares_the_split_plant_with_the_in_process_one():
+    res = plant.run(short=True)
+    data = _result("plant")
+    assert data["identical_states"] is True  # lock-step: the split run is the in-process run
+    assert res["inprocess_rtf"] > 0 and res["process_rtf"] > 0
+    assert res["control_tick_round_trip"]["n"] == pytest.approx(600 * res["sim_s"], rel=0.02)

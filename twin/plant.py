@@ -99,12 +99,14 @@ class PlantServer:
         self._queryable = session.declare_queryable(topics.sim, self._on_sim)
 
     def _on_commands(self, sample) -> None:
+        seq = None
         try:
             msg = json.loads(sample.payload.to_bytes())
             if not isinstance(msg, dict):
                 raise ValueError("a commands message must be an object")
             seq = msg.get("seq")
             if not isinstance(seq, int) or isinstance(seq, bool):
+                seq = None
                 raise ValueError("seq must be an integer")
             steps = msg.get("steps", 0)
             if not isinstance(steps, int) or isinstance(steps, bool) or not 0 <= steps <= STEPS_MAX:
@@ -116,7 +118,7 @@ class PlantServer:
             cmd = None if raw is None else commands_from_dict(raw, self.backend.commanded_joints)
         except (ValueError, TypeError, UnicodeDecodeError) as exc:
             log.warning("commands refused: %s", exc)
-            self._pub.put(encode({"seq": None, "error": str(exc)}))
+            self._pub.put(encode({"seq": seq, "error": str(exc)}))  # answered, so a sender never waits
             return
         with self._lock:
             self.backend.apply(cmd, steps=steps, measure_after=measure)
@@ -295,10 +297,11 @@ class ZenohBackend:
                 state = "exited" if self.proc.poll() is not None else "is not answering"
                 raise PlantGone(f"the plant process {state} (commands seq {self._seq})") from None
             msg = json.loads(raw)
-            if msg.get("seq") == self._seq:
-                break
+            if msg.get("seq") != self._seq:
+                continue  # an answer to somebody else's message on the robot topic
             if msg.get("error"):
                 raise ValueError(f"the plant refused the commands: {msg['error']}")
+            break
         self.time_s = float(msg["t"])
         self._truth = None
         raw_s = msg.get("sensors")
