@@ -19,6 +19,19 @@ from twin.bus import Topics, zenoh_config
 from twin.contract import STATE_SCHEMA_VERSION
 
 
+@pytest.fixture(scope="module", params=["inprocess", "process"])
+def service(request):
+    """Every test on the module's service runs against both plants: in the twin's process, and in its
+    own behind the robot-level messages (--plant process, docs/ROBOT_INTERFACE.md)."""
+    s = Service(extra=[] if request.param == "inprocess" else ["--plant", request.param])
+    try:
+        s.wait_online()
+        yield s
+    finally:
+        took = s.stop()
+        assert took < 5.0, f"launcher took {took:.1f} s to stop:\n{s.logs()}"
+
+
 def _wait(pred, timeout_s: float, step_s: float = 0.05):
     deadline = time.monotonic() + timeout_s
     while time.monotonic() < deadline:
