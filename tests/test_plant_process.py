@@ -150,3 +150,30 @@ def test_service_runs_with_the_plant_in_its_own_process():
         assert s["mode"] == "locomotion" and s["v_ox_mps"] > 0.3 and s["outrigger_events"] == 0
     finally:
         assert svc.stop() < 15.0  # the launcher, the twin and the plant are all gone
+
+
+def test_a_plant_that_dies_under_the_service_is_replaced_with_its_twin():
+    from server.testing import Service
+
+    svc = Service(extra=["--plant", "process"])
+    try:
+        svc.wait_online()
+        old = svc.child("twin.plant")
+        old.kill()
+        deadline = time.monotonic() + 30.0
+        new = None
+        while time.monotonic() < deadline:
+            try:
+                new = svc.child("twin.plant")
+                if new.pid != old.pid and svc.client.get("/api/health").json()["twin"] == "online":
+                    break
+            except AssertionError:
+                pass
+            time.sleep(0.2)
+        assert new is not None and new.pid != old.pid, svc.logs()
+        assert "plant process exited" in svc.logs()
+        s0 = svc.state()["t"]
+        time.sleep(1.0)
+        assert svc.state()["t"] > s0  # running again
+    finally:
+        svc.stop()

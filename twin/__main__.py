@@ -37,8 +37,14 @@ def main(argv: list[str] | None = None) -> int:
     signal.signal(signal.SIGTERM, stop)
     signal.signal(signal.SIGINT, stop)
     print(f"twin: listening on {args.endpoint}, publishing {service.topics.state} at {args.rate:g} Hz, speed {args.speed:g}", flush=True)
+    from twin.plant import PlantGone
+
     try:
         service.run()
+    except PlantGone as exc:
+        if not service.stop_event.is_set():  # the plant died under us: exit, the launcher restarts us with a new one
+            print(f"twin: {exc}", file=sys.stderr, flush=True)
+            return 3
     finally:
         service.close()
     print("twin: stopped", flush=True)

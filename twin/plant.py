@@ -31,6 +31,7 @@ import json
 import logging
 import os
 import queue
+import signal
 import socket
 import subprocess
 import sys
@@ -88,20 +89,38 @@ def plant_args_from_json(text: str) -> dict:
 
 class PlantServer:
     """A MujocoBackend served on the plant topics. Every message is checked; a bad one is logged and
-    answered with an error, and changes nothing."""
+    answered with an error, and changes nothing.
+
+    Zenoh's callbacks only queue what arrives (never block or call Zenoh in them:
+    shared/notes/PITFALLS.md); `serve()` handles it on the calling thread, in arrival order.
+    """
 
     def __init__(self, session: zenoh.Session, backend: MujocoBackend, topics: PlantTopics) -> None:
         self.backend, self.topics = backend, topics
         self.closed = threading.Event()
-        self._lock = threading.Lock()  # commands and sim queries run on Zenoh's threads
+        self._inbox: queue.SimpleQueue = queue.SimpleQueue()
         self._pub = session.declare_publisher(topics.sensors)
-        self._sub = session.declare_subscriber(topics.commands, self._on_commands)
-        self._queryable = session.declare_queryable(topics.sim, self._on_sim)
+        self._sub = session.declare_subscriber(topics.commands, lambda s: self._inbox.put(("commands", s.payload.to_bytes())))
+        self._queryable = session.declare_queryable(topics.sim, lambda q: self._inbox.put(("sim", q)))
 
-    def _on_commands(self, sample) -> None:
+    def serve(self, keep_going=lambda: True, poll_s: float = 0.25) -> None:
+        """Handle messages until "close" or until keep_going() turns false (checked every poll_s)."""
+        while not self.closed.is_set() and keep_going():
+            try:
+                kind, item = self._inbox.get(timeout=poll_s)
+            except queue.Empty:
+                continue
+            if kind == "commands":
+                self._pub.put(encode(self.handle_commands(item)))
+            else:
+                payload = item.payload.to_bytes() if item.payload is not None else b"{}"
+                item.reply(self.topics.sim, encode(self.handle_sim(payload)))
+                del item  # the query is answered and finished
+
+    def handle_commands(self, raw: bytes) -> dict:
         seq = None
         try:
-            msg = json.loads(sample.payload.to_bytes())
+            msg = json.loads(raw)
             if not isinstance(msg, dict):
                 raise ValueError("a commands message must be an object")
             seq = msg.get("seq")
@@ -114,29 +133,24 @@ class PlantServer:
             measure = msg.get("measure", False)
             if not isinstance(measure, bool):
                 raise ValueError("measure must be a bool")
-            raw = msg.get("commands")
-            cmd = None if raw is None else commands_from_dict(raw, self.backend.commanded_joints)
+            cmd_raw = msg.get("commands")
+            cmd = None if cmd_raw is None else commands_from_dict(cmd_raw, self.backend.commanded_joints)
         except (ValueError, TypeError, UnicodeDecodeError) as exc:
             log.warning("commands refused: %s", exc)
-            self._pub.put(encode({"seq": seq, "error": str(exc)}))  # answered, so a sender never waits
-            return
-        with self._lock:
-            self.backend.apply(cmd, steps=steps, measure_after=measure)
-            s = self.backend.measure() if measure else None
-            reply = {"seq": seq, "t": self.backend.time_s, "sensors": None if s is None else sensors_to_dict(s)}
-        self._pub.put(encode(reply))
+            return {"seq": seq, "error": str(exc)}  # answered, so a sender never waits
+        b = self.backend
+        b.apply(cmd, steps=steps, measure_after=measure)
+        s = b.measure() if measure else None
+        return {"seq": seq, "t": b.time_s, "sensors": None if s is None else sensors_to_dict(s)}
 
-    def _on_sim(self, query) -> None:
+    def handle_sim(self, raw: bytes) -> dict:
         try:
-            raw = query.payload.to_bytes() if query.payload is not None else b"{}"
             msg = json.loads(raw)
             if not isinstance(msg, dict):
                 raise ValueError("a sim request must be an object")
-            with self._lock:
-                out = self._sim(msg)
+            return self._sim(msg)
         except (ValueError, TypeError, KeyError, UnicodeDecodeError) as exc:
-            out = {"ok": False, "error": str(exc)}
-        query.reply(self.topics.sim, encode(out))
+            return {"ok": False, "error": str(exc)}
 
     def _sim(self, msg: dict) -> dict:
         b, op = self.backend, msg.get("op")
@@ -176,10 +190,10 @@ def main(argv: list[str] | None = None) -> int:
     session = zenoh.open(zenoh_config(connect=[a.connect]))
     server = PlantServer(session, backend, PlantTopics(a.prefix))
     log.info("plant up (pid %d) on %s under %s/", os.getpid(), a.connect, a.prefix)
+    signal.signal(signal.SIGTERM, lambda *_: server.closed.set())
     try:
-        # Leave with the controller: on "close", or when the process that started us is gone.
-        while not server.closed.wait(0.25) and os.getppid() == parent:
-            pass
+        # Leave with the controller: on "close", SIGTERM, or when the process that started us is gone.
+        server.serve(keep_going=lambda: os.getppid() == parent)
     finally:
         server.close()
         session.close()
@@ -229,6 +243,7 @@ class ZenohBackend:
         self.rear_wheel_dof = int(self.model.joint("rear_wheel").dofadr[0])
         self.act = {self.model.actuator(i).name: i for i in range(self.model.nu)}
         self._own_session = session is None
+        self._closed = False
         if session is None:
             endpoint = f"tcp/127.0.0.1:{_free_loopback_port()}"
             session = zenoh.open(zenoh_config(listen=[endpoint]))
@@ -265,6 +280,8 @@ class ZenohBackend:
         raise PlantGone(f"the plant process did not answer within {timeout_s} s")
 
     def _sim(self, msg: dict, timeout_s: float = REPLY_TIMEOUT_S) -> dict:
+        if self.proc.poll() is not None:
+            raise PlantGone(f"the plant process exited with {self.proc.returncode}")
         for reply in self.session.get(self.topics.sim, payload=encode(msg), timeout=timeout_s):
             if reply.ok is None:
                 continue
@@ -290,12 +307,16 @@ class ZenohBackend:
         self._seq += 1
         self._pub.put(encode({"seq": self._seq, "commands": None if commands is None else commands_to_dict(commands),
                               "steps": int(steps), "measure": bool(measure)}))
+        deadline = time.monotonic() + REPLY_TIMEOUT_S
         while True:
             try:
-                raw = self._replies.get(timeout=REPLY_TIMEOUT_S)
+                raw = self._replies.get(timeout=0.1)
             except queue.Empty:
-                state = "exited" if self.proc.poll() is not None else "is not answering"
-                raise PlantGone(f"the plant process {state} (commands seq {self._seq})") from None
+                if self.proc.poll() is not None:
+                    raise PlantGone(f"the plant process exited with {self.proc.returncode} (commands seq {self._seq})") from None
+                if time.monotonic() > deadline:
+                    raise PlantGone(f"the plant process is not answering (commands seq {self._seq})") from None
+                continue
             msg = json.loads(raw)
             if msg.get("seq") != self._seq:
                 continue  # an answer to somebody else's message on the robot topic
@@ -337,6 +358,9 @@ class ZenohBackend:
         return self._diverged
 
     def close(self) -> None:
+        if self._closed:
+            return
+        self._closed = True
         if self.proc.poll() is None:
             try:
                 self._sim({"op": "close"}, timeout_s=2.0)

@@ -37,6 +37,7 @@ from control.watchdog import DeadMan
 from twin.limits import COMMAND_MAX_BYTES, WATCHDOG_S
 from twin.ratelimit import TokenBucket
 from twin.model_export import export_model
+from twin.plant import PlantGone
 from twin.twin import PLANTS, Twin
 
 log = logging.getLogger("twin.service")
@@ -316,6 +317,8 @@ class TwinService:
             for key, (raw, received, source) in pending.items():
                 try:
                     self._handle(key, raw, received, source)
+                except PlantGone:
+                    raise  # not the input's fault: the plant process is gone (twin/__main__.py)
                 except Exception as exc:  # never let input stop the loop
                     log.exception("command handling failed")
                     self._reject(key, f"internal error: {exc}")
