@@ -11,6 +11,7 @@ import dataclasses
 import math
 
 LIMBS = ("LF", "RF", "LH", "RH")  # the limb names and their order, everywhere
+LOCOMOTION_LAWS = ("paper", "front_rear")  # ControlConfig.locomotion_law
 OUTRIGGER_LIMIT_RAD = 0.088  # paper: the outriggers keep |phi_b| <= 0.088 rad (Table I measures the model's)
 FORELIMBS = ("LF", "RF")
 HINDLIMBS = ("LH", "RH")
@@ -183,6 +184,46 @@ class EnvelopeConfig:
 
 
 @dataclasses.dataclass(frozen=True)
+class FrontRearConfig:
+    """The opt-in locomotion law with both steered wheels (ours, control/front_rear.py).
+
+    The numbers were chosen on lean steps (0 -> 0.3 and -0.3 -> +0.3 rad) at 0.6-2.2 m/s with
+    45-110 kg riders in MuJoCo (docs/ROBUSTNESS.md, fourth session), then checked on campaign rides.
+    """
+
+    active_above_mps: float = 0.45  # the law takes over from the paper's above this speed ...
+    inactive_below_mps: float = 0.3  # ... and hands back below this (hysteresis)
+    # LQR weights, per unit of each state and input squared (P1y in m, W and V_ry in m/s, delta_f in rad, q in m s).
+    w_p1y: float = 400.0
+    w_w: float = 1.0
+    w_v_ry: float = 100.0  # at speed a steady turn is the front wheel's, the rear stays near straight
+    w_delta_f: float = 1.0
+    w_q: float = 400.0
+    r_u_r: float = 1.0
+    r_u_f: float = 1.0
+    # Below full_authority_speed the integral's weight falls and the front's input weight rises as
+    # (V/full_authority_speed)^authority_exponent: the front's authority is V^2/L.
+    full_authority_speed_mps: float = 2.0
+    authority_exponent: float = 6.0
+    rear_straight_speed_mps: float = 3.0  # w_v_ry fades in as (V/this)^2: at a crawl the rear balances
+    grid_min_mps: float = 0.2
+    grid_max_mps: float = 2.4
+    grid_step_mps: float = 0.05
+    front_steer_rate_max_rps: float = 3.0
+    integral_max_ms: float = 0.05
+    target_filter_s: float = 0.3  # P1y* follows the steer with this lag
+    # The steady turn's share of the front wheel's 0.3 rad (the rest is for balancing), faded in
+    # between these speeds: below, a lean is carried by the body, not turned.
+    turn_steer_max_rad: float = 0.1
+    turn_ramp_start_mps: float = 1.2
+    turn_ramp_end_mps: float = 1.6
+    stand_up_horizon_s: float = 1.0  # braking: the turn is sized for the speed this much later
+    brake_lean_full_rad: float = 0.02  # full brake below this roll ...
+    brake_lean_min_rad: float = 0.05  # ... brake_share_min of it above this
+    brake_share_min: float = 0.3
+
+
+@dataclasses.dataclass(frozen=True)
 class ModeConfig:
     """The mode state machine (ours: the paper's Fig. 5 is missing)."""
 
@@ -223,6 +264,10 @@ class ControlConfig:
     drive: DriveConfig = DriveConfig()
     mode: ModeConfig = ModeConfig()
     envelope: EnvelopeConfig = EnvelopeConfig()
+    front_rear: FrontRearConfig = FrontRearConfig()
+    # "paper": Eq. (u_run) with the VEF and the envelope governor; "front_rear": both steered wheels
+    # balance above front_rear.active_above_mps (control/front_rear.py, ours).
+    locomotion_law: str = "paper"
     vef_enabled: bool = True
     balance_rate_hz: float = 500.0  # the twin samples sensors and runs balance at this rate
 

@@ -13,11 +13,11 @@ from typing import NamedTuple
 
 import numpy as np
 
-from control import clearance, fore_aft, inputs, locomotion, neck, standstill
-from control.envelope import Envelope, delta_f_model_dot
+from control import clearance, fore_aft, front_rear, inputs, locomotion, neck, standstill
+from control.envelope import Envelope, EnvelopeStatus, delta_f_model_dot
 from control.estimation import Estimate, estimate
 from control.gains import GainSchedule, Gains, check_stable
-from control.config import FORELIMBS, LIMBS, ControlConfig, RobotGeometry, speed_limit_mps
+from control.config import FORELIMBS, LIMBS, LOCOMOTION_LAWS, ControlConfig, RobotGeometry, speed_limit_mps
 from control.cpg import Cpg
 from control.ik import LevenbergMarquardtIK
 from control.mode import FALLEN, HALF_PI, LOCOMOTION, STANDSTILL, SUPPORT, TRANSITION, ModeMachine
@@ -126,6 +126,14 @@ class Controller:
             p1yd_rate_max_mps=e.p1yd_rate_max_mps,
             rear_steer_ss_max_rad=e.rear_steer_ss_max_rad,
         )
+        if config.locomotion_law not in LOCOMOTION_LAWS:
+            raise ValueError(f"locomotion_law must be one of {list(LOCOMOTION_LAWS)}, got {config.locomotion_law!r}")
+        cf = config.front_rear
+        self.front_rear = front_rear.FrontRearBalance(  # its gain table only when the law is chosen
+            front_rear.GainTable(geometry.omega_rps, geometry.l_m, geometry.l_f_m, cf) if config.locomotion_law == "front_rear" else None,
+            config.drive.front_steer_max_rad, cf.front_steer_rate_max_rps, cf.integral_max_ms)
+        self._p1y_target_m = 0.0
+        self._fr_active = False
         self.gain_schedule = GainSchedule(Gains.from_config(config))  # live tuning (control/gains.py)
         self._applied_gains: Gains | None = None
         self.ik = {
@@ -231,6 +239,7 @@ class Controller:
             self.support_x_m = 0.0
         if mode == LOCOMOTION and prev_mode != LOCOMOTION:
             self.vef.reset(e.v_by_mps)
+            self._fr_active = False  # the front-and-rear law starts afresh (Controller._front_rear_active)
             self.rear_steer_target_rad = e.delta_r_rad
         return mode
 
@@ -248,6 +257,8 @@ class Controller:
                 model_dot += delta_f_model_dot(v_ox, g.l_m, g.l_f_m, front_steer_rad, env.delta_f_rate_rps)
             v_byd_vef = self.vef.step(v_by, model_dot, dt_s)
         d_ext = -self.vef.v_by_dob_mps2 - g.omega_rps**2 * self._p1yd_applied if c.vef_enabled else 0.0
+        if c.locomotion_law == "front_rear" and self._front_rear_active(e):
+            return self._locomotion_front_rear(e, d, dt_s)
         if c.envelope.enabled:
             delta_f, p1yd, v_byd_vef = env.step(v_ox_gain, d.steer, d.p1yd_request_m, v_byd_vef, d_ext, dt_s,
                                                 rider_lean_input=not d.use_remote)
@@ -270,6 +281,63 @@ class Controller:
         v_limit = env.speed_limit_mps(self.v_limit_mps, v_ox) if c.envelope.enabled else self.v_limit_mps
         tau = inputs.speed_limited(d.tau_demand_nm + self.tau_fore_aft_nm, v_ox, v_limit, c.drive)
         return LawOutput(u, v_byd, delta_f, p1yd, tau)
+
+    def _front_rear_active(self, e: Estimate) -> bool:
+        """The front-and-rear law's speed range, with hysteresis; a bumpless hand-over either way."""
+        c, v = self.config.front_rear, e.v_ox_mps
+        active = v >= c.active_above_mps or (self._fr_active and v > c.inactive_below_mps)
+        if active and not self._fr_active:  # from the front steer the envelope left, no integral yet
+            self.front_rear.reset(self.envelope.delta_f_rad)
+            self._p1y_target_m = 0.0
+        elif self._fr_active and not active:
+            self.vef.reset(e.v_by_mps)
+        self._fr_active = active
+        return active
+
+    def _locomotion_front_rear(self, e: Estimate, d: inputs.Demand, dt_s: float) -> "LawOutput":
+        """Both steered wheels balance (control/front_rear.py); the rear through the paper's steering-rate law."""
+        g, c, env, fr = self.geometry, self.config, self.envelope, self.front_rear
+        cf = c.front_rear
+        v_ox = e.v_ox_mps
+        p1yd_req = env.rate_limited_p1yd(env.limit_p1yd(d.p1yd_request_m), dt_s) if d.use_remote else None
+        # The observer of Eq. (V_by_DOB), the front steer in its model: the disturbance (a lean, a slope).
+        model_dot = v_by_model_dot(g.omega_rps, e.p1y_m, 0.0, v_ox, g.l_m, e.v_ry_mps)
+        model_dot += delta_f_model_dot(v_ox, g.l_m, g.l_f_m, fr.delta_f_rad, fr.delta_f_rate_rps)
+        self.vef.step(e.v_by_mps, model_dot, dt_s)
+        env.observe_standstill_disturbance(-self.vef.v_by_dob_mps2, dt_s)  # the slow part, as the governor keeps it
+        # The turn is sized for the speed a moment from now: braking in a leaned turn tightens it.
+        a_x = min(0.0, d.tau_demand_nm) * cf.brake_share_min / (g.m_forward_kg * g.r_r_m)
+        v_soon = max(0.0, v_ox + a_x * cf.stand_up_horizon_s)
+        a_max = front_rear.turn_accel_max(cf, v_soon, g.l_m)
+        target = front_rear.lean_target(d.steer, p1yd_req, env.p1y_limit_m, env.d_slow_mps2, g.omega_rps, a_max)
+        self._p1y_target_m += (target - self._p1y_target_m) * min(1.0, dt_s / cf.target_filter_s)
+        u = fr.step(max(v_ox, 0.0), e.p1y_m, self._p1y_target_m, e.v_by_mps, e.v_ry_mps, dt_s)
+        env.delta_f_rad, env.delta_f_rate_rps = fr.delta_f_rad, fr.delta_f_rate_rps
+        rate = locomotion.steering_rate(
+            u, g.r_r_m, e.omega_r_rps, self.wheel_accel_rps2, e.delta_r_rad,
+            c.balance.min_rolling_speed_mps, c.balance.steer_rate_max_rps,
+        )
+        lim = c.balance.locomotion_steer_max_rad
+        self.rear_steer_target_rad = max(-lim, min(lim, self.rear_steer_target_rad + rate * dt_s))
+        self.tau_fore_aft_nm = (
+            fore_aft.perturbation_torque(self.cpg.theta_rad, c.fore_aft.accel_amplitude_mps2, g.m_kg, g.r_r_m, c.trajectory.duty_factor)
+            if c.fore_aft.enabled and self.cpg.gait != "stop"
+            else 0.0
+        )
+        wanted = front_rear.lean_target(d.steer, p1yd_req, env.p1y_limit_m, env.d_slow_mps2, g.omega_rps, math.inf)
+        limited = ("steer",) if abs(wanted - target) > 1e-4 and abs(d.steer) > 1e-3 else ()
+        env.status = EnvelopeStatus(
+            roll_budget_rad=env.roll_budget_rad,
+            steer_limit_rad=c.drive.front_steer_max_rad,
+            limiting=bool(limited), limited=limited,
+            predicted_roll_rad=-math.asin(max(-1.0, min(1.0, self._p1y_target_m / g.l_eq_m))),
+            predicted_yaw_rate_rps=(g.omega_rps**2 * self._p1y_target_m + env.d_slow_mps2) / max(v_ox, 0.3),
+        )
+        demand = d.tau_demand_nm
+        if demand < 0.0:  # stand up, then brake
+            demand *= front_rear.brake_share(cf, e.roll_rad)
+        tau = inputs.speed_limited(demand + self.tau_fore_aft_nm, v_ox, self.v_limit_mps, c.drive)
+        return LawOutput(u, 0.0, fr.delta_f_rad, self._p1y_target_m, tau)
 
     def _standstill_or_transition(self, e: Estimate, d: inputs.Demand, mode: str, dt_s: float) -> "LawOutput":
         """Eqs. (u_DCM), (tau_drive) with our support feedback; the transition's vectoring."""

@@ -178,6 +178,8 @@ def build_children(args) -> list[Child]:
         twin.append("--riderless")
     if getattr(args, "plant", "inprocess") != "inprocess":
         twin += ["--plant", args.plant]
+    if getattr(args, "law", "paper") != "paper":
+        twin += ["--law", args.law]
     api = [py, "-m", "server.api", "--host", args.host, "--port", str(args.port), "--endpoint", args.endpoint, "--prefix", args.prefix]
     if getattr(args, "foxglove", None) is not None:
         api += ["--foxglove", str(args.foxglove)]

@@ -23,13 +23,15 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--watchdog-s", type=float, default=0.5, help="dead-man watchdog on rider/remote commands, wall seconds")
     p.add_argument("--plant", default="inprocess", choices=["inprocess", "process"],
                    help="the MuJoCo plant in this process, or in its own behind koraidon/robot/* (twin/plant.py)")
+    p.add_argument("--law", default="paper", choices=["paper", "front_rear"],
+                   help="locomotion balance: the paper's rear-steer law, or both steered wheels (control/front_rear.py)")
     args = p.parse_args(argv)
     logging.basicConfig(level=logging.INFO, format="twin: %(message)s")
     from twin.service import TwinService
 
     try:
         service = TwinService(args.endpoint, args.prefix, args.speed, args.rate, not args.riderless, args.terrain, args.seed, not args.no_vef,
-                              watchdog_s=args.watchdog_s, plant=args.plant)
+                              watchdog_s=args.watchdog_s, plant=args.plant, law=args.law)
     except ValueError as exc:
         print(f"twin: {exc}", file=sys.stderr)
         return 2

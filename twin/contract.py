@@ -17,11 +17,11 @@ from typing import Literal
 
 from pydantic import BaseModel, ConfigDict, Field
 
-from control.config import LIMBS
+from control.config import LIMBS, LOCOMOTION_LAWS
 from control.mode import MODES
 from twin.commands import EmptyCommand, PushCommand, RemoteCommand, ResetCommand, RiderCommand, SupportCommand
 
-STATE_SCHEMA_VERSION = 5  # 2: envelope, fallen, mode 'fallen'; 3: v_ox_est_mps; 4: gains; 5: replay
+STATE_SCHEMA_VERSION = 6  # 2: envelope, fallen, mode 'fallen'; 3: v_ox_est_mps; 4: gains; 5: replay; 6: law
 
 
 class _Part(BaseModel):
@@ -83,7 +83,7 @@ class Base(_Part):
 class State(_Part):
     """`koraidon/state`: SI units in the names; x forward, y left, z up; roll positive about +x."""
 
-    schema_: Literal[5] = Field(alias="schema")
+    schema_: Literal[6] = Field(alias="schema")
     t: float = Field(description="simulated time, s")
     seq: int
     mode: Literal[MODES]  # type: ignore[valid-type]
@@ -125,6 +125,8 @@ class State(_Part):
     rtf: float | None = None
     wall_time: float | None = None
     replay: bool | None = Field(None, description="true when twin-replay publishes a recording")
+    law: Literal[LOCOMOTION_LAWS] = Field(  # type: ignore[valid-type]
+        description="the locomotion law: 'paper' (Eq. (u_run), VEF, envelope) or 'front_rear' (control/front_rear.py)")
 
 
 def state_schema() -> dict:

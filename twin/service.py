@@ -37,6 +37,7 @@ from control.watchdog import DeadMan
 from twin.limits import COMMAND_MAX_BYTES, WATCHDOG_S
 from twin.ratelimit import TokenBucket
 from twin.model_export import export_model
+from control.config import LOCOMOTION_LAWS, ControlConfig
 from twin.plant import PlantGone
 from twin.twin import PLANTS, Twin
 
@@ -75,6 +76,7 @@ class TwinService:
         vef: bool = True,
         watchdog_s: float = WATCHDOG_S,
         plant: str = "inprocess",
+        law: str = "paper",
     ) -> None:
         if not (WATCHDOG_RANGE_S[0] <= watchdog_s <= WATCHDOG_RANGE_S[1]):
             raise ValueError(f"watchdog_s must be in {list(WATCHDOG_RANGE_S)}")
@@ -90,6 +92,9 @@ class TwinService:
         if plant not in PLANTS:
             raise ValueError(f"plant must be one of {list(PLANTS)}")
         self.plant, self.endpoint = plant, endpoint
+        if law not in LOCOMOTION_LAWS:
+            raise ValueError(f"law must be one of {list(LOCOMOTION_LAWS)}")
+        self.law = law
         self.paused = False
         # Bounded: per key (channel) only the latest command since the last tick is kept, so a
         # flood costs a dict store per message, never a backlog (issue 14, floods).
@@ -119,11 +124,12 @@ class TwinService:
         if old is not None:
             old.close()  # a plant process goes with its twin
         self.twin = Twin(rider=rider, vef=self.vef, terrain=self.terrain, seed=self.seed, plant=self.plant,
+                         control=ControlConfig(locomotion_law=self.law),
                          plant_session=self.session if self.plant == "process" else None, plant_endpoint=self.endpoint,
                          plant_prefix=self.topics.prefix)
         # The input trace of this plant (twin/campaign/trace.py): every command the twin applied,
         # at the tick it applied it, so that any run (and any recording) can be re-simulated.
-        self.trace = InputTrace(Plant(rider=rider, terrain=self.terrain, seed=self.seed, vef=self.vef), 0.0,
+        self.trace = InputTrace(Plant(rider=rider, terrain=self.terrain, seed=self.seed, vef=self.vef, law=self.law), 0.0,
                                 meta={"source": "service"})
         self.tick = 0
         self._last_traced: dict = {}

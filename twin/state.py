@@ -57,6 +57,7 @@ def build_state(tw) -> dict:
             "predicted_yaw_rate_rps": env.predicted_yaw_rate_rps,
         },
         "gains": tw.controller.gain_schedule.current.as_dict(),
+        "law": tw.control_config.locomotion_law,
         "fallen": t["mode"] == "fallen",
         "outrigger_contact": truth["outrigger_contact"],
         "outrigger_events": truth["outrigger_events"],

@@ -41,6 +41,8 @@ def main(argv=None) -> int:
     run.add_argument("--no-vary", action="store_true", help="nominal plant (no rider-mass, CoG, bias, noise variations)")
     run.add_argument("--ray", default=None, metavar="auto|ADDRESS", help="run the rides on a running Ray cluster")
     run.add_argument("--quiet", action="store_true", help="no progress bar")
+    run.add_argument("--law", default="paper", choices=["paper", "front_rear"],
+                     help="the locomotion law: the paper's (default) or both steered wheels (control/front_rear.py)")
     rep = sub.add_parser("replay", help="re-simulate an input trace exactly and print its final state")
     rep.add_argument("trace")
     rep.add_argument("--fields", default="t,mode,roll_rad,v_ox_mps,delta_r_rad,outrigger_events",
@@ -51,7 +53,7 @@ def main(argv=None) -> int:
         try:
             summary = run_campaign(args.profiles, rides=args.rides, seconds=args.seconds, workers=args.workers,
                                    out=args.out, seed=args.seed, vary=not args.no_vary, ray_address=args.ray,
-                                   progress=not args.quiet)
+                                   progress=not args.quiet, law=args.law)
         except (ValueError, RuntimeError) as e:
             print(f"twin-campaign: {e}", file=sys.stderr)
             return 2

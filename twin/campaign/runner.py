@@ -18,6 +18,7 @@ from pathlib import Path
 
 import numpy as np
 
+from control.config import LOCOMOTION_LAWS
 from twin.campaign.profiles import PROFILES
 from twin.campaign.ride import ride_seed, run_ride
 
@@ -25,8 +26,8 @@ FAILING_DIR = "failing"
 
 
 def _ride_job(job: tuple) -> dict:
-    profile, index, seed, seconds, vary = job
-    rec = run_ride(profile, seed, seconds, vary=vary)
+    profile, index, seed, seconds, vary, law = job
+    rec = run_ride(profile, seed, seconds, vary=vary, law=law)
     rec["index"] = index
     return rec
 
@@ -103,7 +104,7 @@ def summarize(records: list, profiles: list) -> dict:
 
 def run_campaign(profiles, rides: int = 200, seconds: float = 60.0, workers: int | None = None,
                  out: str | os.PathLike = "campaign", seed: int = 0, vary: bool = True,
-                 ray_address: str | None = None, progress: bool = True, report: bool = True) -> dict:
+                 ray_address: str | None = None, progress: bool = True, report: bool = True, law: str = "paper") -> dict:
     """Run `rides` rides of `seconds` per profile; write summary.json, rides.jsonl, report.png, failing/.
 
     Returns the summary (the contents of summary.json).
@@ -111,6 +112,8 @@ def run_campaign(profiles, rides: int = 200, seconds: float = 60.0, workers: int
         ValueError: on an unknown profile or a non-positive count or duration.
     """
     profiles = list(profiles)
+    if law not in LOCOMOTION_LAWS:
+        raise ValueError(f"unknown law {law!r}; one of {list(LOCOMOTION_LAWS)}")
     for p in profiles:
         if p not in PROFILES:
             raise ValueError(f"unknown profile {p!r}; one of {sorted(PROFILES)}")
@@ -125,7 +128,7 @@ def run_campaign(profiles, rides: int = 200, seconds: float = 60.0, workers: int
         raise ValueError(f"workers must be >= 1, got {workers}")
     out = Path(out)
     (out / FAILING_DIR).mkdir(parents=True, exist_ok=True)
-    jobs = [(p, i, ride_seed(p, i, seed), float(seconds), vary) for p in profiles for i in range(rides)]
+    jobs = [(p, i, ride_seed(p, i, seed), float(seconds), vary, law) for p in profiles for i in range(rides)]
     t0 = time.monotonic()
     gen = _run_ray(jobs, ray_address, progress) if ray_address else _run_local(jobs, workers, progress)
     records = []
@@ -142,7 +145,7 @@ def run_campaign(profiles, rides: int = 200, seconds: float = 60.0, workers: int
     summary = summarize(records, profiles)
     sim_s = sum(r["seconds"] for r in records)
     summary.update({
-        "rides_per_profile": rides, "seconds_per_ride": seconds, "campaign_seed": seed, "plant_variations": vary,
+        "rides_per_profile": rides, "seconds_per_ride": seconds, "law": law, "campaign_seed": seed, "plant_variations": vary,
         "workers": 0 if ray_address else workers, "ray": ray_address, "wall_s": round(wall, 2),
         "simulated_s": round(sim_s, 2), "sim_s_per_wall_s": round(sim_s / wall, 2) if wall > 0 else None,
     })

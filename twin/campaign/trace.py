@@ -15,6 +15,7 @@ import json
 from importlib import metadata
 from pathlib import Path
 
+from control.config import ControlConfig
 from twin.sensors import SensorConfig
 from twin.twin import Twin
 
@@ -41,11 +42,12 @@ class Plant:
     cog_height_offset_m: float = 0.0
     sensors: dict = dataclasses.field(default_factory=lambda: dataclasses.asdict(SensorConfig()))
     vef: bool = True
+    law: str = "paper"  # the controller's locomotion law (control/config.py LOCOMOTION_LAWS)
 
     def build(self) -> Twin:
         return Twin(rider=self.rider, vef=self.vef, terrain=self.terrain, seed=self.seed,
                     rider_mass_kg=self.rider_mass_kg, cog_height_offset_m=self.cog_height_offset_m,
-                    sensors=SensorConfig(**self.sensors))
+                    sensors=SensorConfig(**self.sensors), control=ControlConfig(locomotion_law=self.law))
 
 
 @dataclasses.dataclass
