@@ -11,6 +11,7 @@ from __future__ import annotations
 import json
 import math
 
+import numpy as np
 import pytest
 
 from twin.scenarios import run_scenario
@@ -100,8 +101,8 @@ def test_cli_prints_one_json_line_of_metrics(tmp_path, capsys):
 
 @pytest.mark.parametrize("variation", [
     {"rider_mass_kg": 45.0}, {"rider_mass_kg": 110.0}, {"cog_height_offset_m": 0.05}, {"cog_height_offset_m": -0.05},
-    {"rider_mass_kg": 110.0, "cog_height_offset_m": 0.05},
-], ids=["rider_45kg", "rider_110kg", "cog_up_5cm", "cog_down_5cm", "rider_110kg_cog_up_5cm"])
+    {"rider_mass_kg": 110.0, "cog_height_offset_m": 0.05}, {"inertia_scale": 0.8}, {"inertia_scale": 1.2},
+], ids=["rider_45kg", "rider_110kg", "cog_up_5cm", "cog_down_5cm", "rider_110kg_cog_up_5cm", "inertia_x0.8", "inertia_x1.2"])
 def test_the_ride_passes_its_bars_on_a_plant_the_controller_is_not_told_about(variation):
     from control.config import OUTRIGGER_LIMIT_RAD
     from twin.scenarios.library import ride
@@ -109,3 +110,20 @@ def test_the_ride_passes_its_bars_on_a_plant_the_controller_is_not_told_about(va
     result = ride(0, **variation)  # the controller keeps believing the nominal 70 kg rider and CoG
     assert result.passed, {k: v for k, v in result.checks.items() if not v}
     assert result.metrics["max_abs_roll_rad"] < 0.7 * OUTRIGGER_LIMIT_RAD
+
+
+def test_inertia_scale_changes_every_central_inertia_and_nothing_else():
+    import mujoco
+
+    from twin.model.loader import load_model
+
+    nominal, heavy = load_model(), load_model(inertia_scale=1.2)
+    np.testing.assert_allclose(heavy.body_inertia[1:], 1.2 * nominal.body_inertia[1:], rtol=1e-12)
+    np.testing.assert_array_equal(heavy.body_mass, nominal.body_mass)
+    np.testing.assert_array_equal(heavy.body_ipos, nominal.body_ipos)
+    d = mujoco.MjData(heavy)
+    mujoco.mj_forward(heavy, d)
+    assert np.all(np.isfinite(d.qacc))
+    with pytest.raises(ValueError, match="inertia_scale"):
+        load_model(inertia_scale=float("nan"))
+

@@ -79,6 +79,7 @@ class Twin:
         controller_rider_mass_kg: the rider mass the controller is told of (default: the nominal
             70 kg, whatever the plant's). The controller's parameters come from the nominal model.
         cog_height_offset_m: plant variation, the CoG moved up (+) or down; the controller is not told.
+        inertia_scale: plant variation, every body's central inertia times this (twin/model/loader.py).
         sensors: noise / bias / latency of the sensor layer.
         control: controller configuration (its vef flag is overridden by `vef`).
         plant: "inprocess" (MuJoCo here, the default) or "process": the plant in its own process,
@@ -95,6 +96,7 @@ class Twin:
         rider_mass_kg: float = DEFAULT_RIDER_MASS_KG,
         controller_rider_mass_kg: float = DEFAULT_RIDER_MASS_KG,
         cog_height_offset_m: float = 0.0,
+        inertia_scale: float = 1.0,
         sensors: SensorConfig | None = None,
         control: ControlConfig | None = None,
         plant: str = "inprocess",
@@ -115,7 +117,7 @@ class Twin:
         believed = _check("controller_rider_mass_kg", controller_rider_mass_kg, *RIDER_MASS_RANGE_KG)
         self.sensor_config = sensors or SensorConfig()
         plant_args = dict(rider=self.rider_present, terrain=terrain, seed=seed, rider_mass_kg=rider_mass_kg,
-                          cog_height_offset_m=cog_height_offset_m, sensors=self.sensor_config)
+                          cog_height_offset_m=cog_height_offset_m, sensors=self.sensor_config, inertia_scale=inertia_scale)
         if plant == "inprocess":
             self.backend = MujocoBackend(**plant_args)
         else:  # the MuJoCo plant in its own process, behind the robot-level Zenoh messages (twin/plant.py)

@@ -23,6 +23,7 @@ SCENE_XML = MODEL_DIR / "scene.xml"
 DEFAULT_RIDER_MASS_KG = 70.0
 RIDER_MASS_RANGE_KG = (30.0, 150.0)
 TERRAINS = ("flat", "cable_ramp")
+INERTIA_SCALE_RANGE = (0.5, 2.0)  # plant variation: every body's central inertia x this
 COG_OFFSET_RANGE_M = (-0.10, 0.10)  # plant variation: the robot's CoG moved up (+) or down
 BALLAST_KG = 40.0  # taken from the trunk and put above or below its centre to move the CoG
 
@@ -120,7 +121,20 @@ def load_model(
     rider_mass_kg: float = DEFAULT_RIDER_MASS_KG,
     terrain: str = "flat",
     cog_height_offset_m: float = 0.0,
+    inertia_scale: float = 1.0,
 ) -> mujoco.MjModel:
-    """Compile the scene variant. See load_spec for the arguments."""
-    return load_spec(rider=rider, rider_mass_kg=rider_mass_kg, terrain=terrain, cog_height_offset_m=cog_height_offset_m).compile()
+    """Compile the scene variant. See load_spec for the other arguments.
+
+    `inertia_scale` (plant variation, INERTIA_SCALE_RANGE): every body's central inertia is
+    multiplied by it after compiling, masses and CoMs unchanged, and MuJoCo's derived constants
+    are recomputed (mj_setConst). The robot's roll inertia about the ground then changes by less
+    than the factor: most of it is m d^2 about the contact line (twin/README.md gives the figure).
+    """
+    if not (math.isfinite(inertia_scale) and INERTIA_SCALE_RANGE[0] <= inertia_scale <= INERTIA_SCALE_RANGE[1]):
+        raise ValueError(f"inertia_scale must be in {INERTIA_SCALE_RANGE}, got {inertia_scale!r}")
+    model = load_spec(rider=rider, rider_mass_kg=rider_mass_kg, terrain=terrain, cog_height_offset_m=cog_height_offset_m).compile()
+    if inertia_scale != 1.0:
+        model.body_inertia[1:] *= inertia_scale
+        mujoco.mj_setConst(model, mujoco.MjData(model))
+    return model
 

@@ -155,14 +155,15 @@ def _phase_relations(s: dict, mask: np.ndarray) -> dict:
     }
 
 
-def ride(seed: int = 0, rider_mass_kg: float | None = None, cog_height_offset_m: float = 0.0) -> ScenarioResult:
+def ride(seed: int = 0, rider_mass_kg: float | None = None, cog_height_offset_m: float = 0.0,
+         inertia_scale: float = 1.0) -> ScenarioResult:
     """The outdoor course: gallop at 2.0 m/s, trot at 1.0 m/s, a weight-shift turn, stop.
 
     rider_mass_kg, cog_height_offset_m: a plant the controller is not told about (it keeps
     believing the nominal 70 kg rider and CoG: issue 12's margins, twin/README.md).
     """
     variation = {} if rider_mass_kg is None else {"rider_mass_kg": rider_mass_kg}
-    tw = Twin(rider=True, seed=seed, cog_height_offset_m=cog_height_offset_m, **variation)
+    tw = Twin(rider=True, seed=seed, cog_height_offset_m=cog_height_offset_m, inertia_scale=inertia_scale, **variation)
     rec = Recorder(tw)
     rider = SpeedRider(tw)
     rec.run(2.0, rider)
