@@ -116,11 +116,13 @@ class MujocoBackend:
     """
 
     def __init__(self, rider: bool = True, terrain: str = "flat", seed: int = 0, rider_mass_kg: float = 70.0,
-                 cog_height_offset_m: float = 0.0, sensors: SensorConfig | None = None, inertia_scale: float = 1.0) -> None:
+                 cog_height_offset_m: float = 0.0, sensors: SensorConfig | None = None, inertia_scale: float = 1.0,
+                 terrain_angle_rad: float | None = None) -> None:
         self.rider_present = bool(rider)
         self.seed = seed
         self.model = load_model(rider=self.rider_present, rider_mass_kg=rider_mass_kg, terrain=terrain,
-                                cog_height_offset_m=cog_height_offset_m, inertia_scale=inertia_scale)
+                                cog_height_offset_m=cog_height_offset_m, inertia_scale=inertia_scale,
+                                terrain_angle_rad=terrain_angle_rad)
         self.data = mujoco.MjData(self.model)
         self.table1 = table1(self.model)  # the plant's (published as its truth)
         self.sensor_config = sensors or SensorConfig()

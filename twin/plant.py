@@ -239,7 +239,8 @@ class ZenohBackend:
         self.model = load_model(rider=self.rider_present, rider_mass_kg=plant_args.get("rider_mass_kg", 70.0),
                                 terrain=plant_args.get("terrain", "flat"),
                                 cog_height_offset_m=plant_args.get("cog_height_offset_m", 0.0),
-                                inertia_scale=plant_args.get("inertia_scale", 1.0))
+                                inertia_scale=plant_args.get("inertia_scale", 1.0),
+                                terrain_angle_rad=plant_args.get("terrain_angle_rad"))
         self.table1 = table1(self.model)
         self.rear_wheel_dof = int(self.model.joint("rear_wheel").dofadr[0])
         self.act = {self.model.actuator(i).name: i for i in range(self.model.nu)}

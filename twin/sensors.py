@@ -17,6 +17,7 @@ import mujoco
 import numpy as np
 
 from control.controller import LIMB_JOINTS, NECK_JOINTS, Sensors
+from twin.terrain import gravity_tilt_quat, quat_mul
 
 LIMB_AND_NECK_JOINTS = tuple(n for joints in LIMB_JOINTS.values() for n in joints) + NECK_JOINTS
 
@@ -58,6 +59,9 @@ class SensorLayer:
         self._wheel = adr("rear_wheel_vel")
         self._joint_adr = np.array([adr(f"{j}_pos") for j in LIMB_AND_NECK_JOINTS])
         self._queue: collections.deque = collections.deque(maxlen=config.latency_steps + 1)
+        # The IMU's attitude estimate is relative to gravity, not to the road (twin/terrain.py).
+        tilt = gravity_tilt_quat(model.opt.gravity)
+        self._tilt = None if tilt == (1.0, 0.0, 0.0, 0.0) else tilt
 
     def measure(self, data: mujoco.MjData, grip_steer: float, grip_pull: float) -> Sensors:
         """Sample now; return the sample of `latency_steps` calls ago (the oldest while filling)."""
@@ -67,6 +71,8 @@ class SensorLayer:
         n = self.rng.standard_normal(21)
         q = self._quat
         w, x, y, z = sd[q:q + 4].tolist()
+        if self._tilt is not None:
+            w, x, y, z = quat_mul(self._tilt, (w, x, y, z))
         droll = c.imu_roll_bias_rad + c.imu_roll_noise_rad * float(n[0])
         if droll:  # the attitude error as a small rotation about the body x axis: q * (cos, sin, 0, 0)
             ch, sh = math.cos(droll / 2), math.sin(droll / 2)

@@ -73,7 +73,8 @@ class Twin:
     Args:
         rider: a rider on the seat (else riderless, driven by the wireless controller).
         vef: run the VEF loop (False: the ablation of the paper's Sec. IV-B.2).
-        terrain: "flat" or "cable_ramp" (0.04 m x 0.3 m ramp 5 m ahead).
+        terrain: "flat", "cable_ramp" (0.04 m x 0.3 m ramp 5 m ahead), "cross_slope" (a cant) or
+            "slope", tilted by terrain_angle_rad (defaults 0.035 and 0.05 rad; twin/terrain.py).
         seed: seeds sensor noise; same seed, same trajectory.
         rider_mass_kg: the rider's mass (the plant).
         controller_rider_mass_kg: the rider mass the controller is told of (default: the nominal
@@ -97,6 +98,7 @@ class Twin:
         controller_rider_mass_kg: float = DEFAULT_RIDER_MASS_KG,
         cog_height_offset_m: float = 0.0,
         inertia_scale: float = 1.0,
+        terrain_angle_rad: float | None = None,
         sensors: SensorConfig | None = None,
         control: ControlConfig | None = None,
         plant: str = "inprocess",
@@ -117,7 +119,8 @@ class Twin:
         believed = _check("controller_rider_mass_kg", controller_rider_mass_kg, *RIDER_MASS_RANGE_KG)
         self.sensor_config = sensors or SensorConfig()
         plant_args = dict(rider=self.rider_present, terrain=terrain, seed=seed, rider_mass_kg=rider_mass_kg,
-                          cog_height_offset_m=cog_height_offset_m, sensors=self.sensor_config, inertia_scale=inertia_scale)
+                          cog_height_offset_m=cog_height_offset_m, sensors=self.sensor_config, inertia_scale=inertia_scale,
+                          terrain_angle_rad=terrain_angle_rad)
         if plant == "inprocess":
             self.backend = MujocoBackend(**plant_args)
         else:  # the MuJoCo plant in its own process, behind the robot-level Zenoh messages (twin/plant.py)

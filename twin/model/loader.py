@@ -12,6 +12,8 @@ from pathlib import Path
 
 import mujoco
 
+from twin import terrain as terrain_mod
+
 # MuJoCo writes its warnings to MUJOCO_LOG.TXT in the working directory by default; the twin's
 # warnings belong in its log (and tests must not write into the checkout).
 _log = logging.getLogger("twin.mujoco")
@@ -22,7 +24,7 @@ SCENE_XML = MODEL_DIR / "scene.xml"
 
 DEFAULT_RIDER_MASS_KG = 70.0
 RIDER_MASS_RANGE_KG = (30.0, 150.0)
-TERRAINS = ("flat", "cable_ramp")
+TERRAINS = ("flat", "cable_ramp", "cross_slope", "slope")  # inclined roads: twin/terrain.py
 INERTIA_SCALE_RANGE = (0.5, 2.0)  # plant variation: every body's central inertia x this
 COG_OFFSET_RANGE_M = (-0.10, 0.10)  # plant variation: the robot's CoG moved up (+) or down
 BALLAST_KG = 40.0  # taken from the trunk and put above or below its centre to move the CoG
@@ -122,6 +124,7 @@ def load_model(
     terrain: str = "flat",
     cog_height_offset_m: float = 0.0,
     inertia_scale: float = 1.0,
+    terrain_angle_rad: float | None = None,
 ) -> mujoco.MjModel:
     """Compile the scene variant. See load_spec for the other arguments.
 
@@ -136,5 +139,12 @@ def load_model(
     if inertia_scale != 1.0:
         model.body_inertia[1:] *= inertia_scale
         mujoco.mj_setConst(model, mujoco.MjData(model))
+    if terrain in terrain_mod.INCLINED:  # the road tilted: gravity tilted in the road's frame
+        angle = terrain_mod.DEFAULT_ANGLE_RAD[terrain] if terrain_angle_rad is None else terrain_angle_rad
+        if not (math.isfinite(angle) and abs(angle) <= terrain_mod.ANGLE_MAX_RAD):
+            raise ValueError(f"terrain_angle_rad must be within +-{terrain_mod.ANGLE_MAX_RAD} rad, got {angle!r}")
+        model.opt.gravity[:] = terrain_mod.gravity(terrain, angle)
+    elif terrain_angle_rad not in (None, 0.0):
+        raise ValueError(f"terrain_angle_rad is for {terrain_mod.INCLINED}, not {terrain!r}")
     return model
 

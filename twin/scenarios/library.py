@@ -391,6 +391,12 @@ def riderless(seed: int = 0) -> ScenarioResult:
     return _result("riderless", rec, metrics, checks)
 
 
+def _inclined():
+    from twin.scenarios import cant  # noqa: F401  (cant.py imports this module)
+
+    return cant
+
+
 SCENARIOS = {
     "standstill": standstill,
     "lean": lean,
@@ -398,6 +404,8 @@ SCENARIOS = {
     "bump": bump,
     "onset": onset,
     "riderless": riderless,
+    "cant": lambda seed=0: _inclined().cant(seed),
+    "slope": lambda seed=0: _inclined().slope(seed),
 }
 
 

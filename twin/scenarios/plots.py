@@ -142,6 +142,13 @@ def write_plots(result, out_dir: Path) -> list[Path]:
     out_dir.mkdir(parents=True, exist_ok=True)
     s, name = result.series, result.name
     paths = []
+    if name == "cant":
+        from twin.scenarios.cant import cant_figure
+
+        return [cant_figure(result, out_dir / "cant_comparison.png")]
+    if name == "slope":
+        return [body_dynamics(run, [], out_dir / f"slope_{which}_body.png", f"slope: 3 deg {which}: start, the rider asks for 1.0 m/s, stop")
+                for which, run in result.extra["runs"].items()]
     if name == "onset":
         paths.append(body_dynamics(s, result.markers, out_dir / f"{name}_body.png",
                                    "Onset of locomotion: VEF on vs off", compare=result.extra["no_vef_series"], compare_label="VEF off"))
