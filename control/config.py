@@ -217,6 +217,7 @@ class FrontRearConfig:
     turn_steer_max_rad: float = 0.1
     turn_ramp_start_mps: float = 1.2
     turn_ramp_end_mps: float = 1.6
+    steer_turn_max_rad: float = 0.2  # the rider's steer may turn the front wheel this far in a steady turn, at any speed
     stand_up_horizon_s: float = 1.0  # braking: the turn is sized for the speed this much later
     brake_lean_full_rad: float = 0.02  # full brake below this roll ...
     brake_lean_min_rad: float = 0.05  # ... brake_share_min of it above this

@@ -308,10 +308,14 @@ class Controller:
         # The turn is sized for the speed a moment from now: braking in a leaned turn tightens it.
         a_x = min(0.0, d.tau_demand_nm) * cf.brake_share_min / (g.m_forward_kg * g.r_r_m)
         v_soon = max(0.0, v_ox + a_x * cf.stand_up_horizon_s)
-        a_max = front_rear.turn_accel_max(cf, v_soon, g.l_m)
-        target = front_rear.lean_target(d.steer, p1yd_req, env.p1y_limit_m, env.d_slow_mps2, g.omega_rps, a_max)
+        lean_max, steer_max = front_rear.turn_accel_max(cf, v_soon, g.l_m)
+        target = front_rear.lean_target(d.steer, p1yd_req, env.p1y_limit_m, env.d_slow_mps2, g.omega_rps, lean_max, steer_max)
         self._p1y_target_m += (target - self._p1y_target_m) * min(1.0, dt_s / cf.target_filter_s)
-        u = fr.step(max(v_ox, 0.0), e.p1y_m, self._p1y_target_m, e.v_by_mps, e.v_ry_mps, dt_s)
+        # The steady turn's front wheel: a = omega^2 P1y* + d, delta_f* = L a / V^2 (rear straight).
+        a_turn = g.omega_rps**2 * self._p1y_target_m + env.d_slow_mps2
+        lim_f = cf.steer_turn_max_rad
+        df_target = max(-lim_f, min(lim_f, g.l_m * a_turn / max(v_ox, cf.active_above_mps) ** 2))
+        u = fr.step(max(v_ox, 0.0), e.p1y_m, self._p1y_target_m, e.v_by_mps, e.v_ry_mps, dt_s, df_target)
         env.delta_f_rad, env.delta_f_rate_rps = fr.delta_f_rad, fr.delta_f_rate_rps
         rate = locomotion.steering_rate(
             u, g.r_r_m, e.omega_r_rps, self.wheel_accel_rps2, e.delta_r_rad,
@@ -324,7 +328,7 @@ class Controller:
             if c.fore_aft.enabled and self.cpg.gait != "stop"
             else 0.0
         )
-        wanted = front_rear.lean_target(d.steer, p1yd_req, env.p1y_limit_m, env.d_slow_mps2, g.omega_rps, math.inf)
+        wanted = front_rear.lean_target(d.steer, p1yd_req, env.p1y_limit_m, env.d_slow_mps2, g.omega_rps, lean_max)
         limited = ("steer",) if abs(wanted - target) > 1e-4 and abs(d.steer) > 1e-3 else ()
         env.status = EnvelopeStatus(
             roll_budget_rad=env.roll_budget_rad,

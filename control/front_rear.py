@@ -118,11 +118,16 @@ class FrontRearBalance:
     def reset(self, delta_f_rad: float = 0.0) -> None:
         self.delta_f_rad, self.delta_f_rate_rps, self.q_ms = delta_f_rad, 0.0, 0.0
 
-    def step(self, v_ox_mps: float, p1y_m: float, p1y_target_m: float, w_mps: float, v_ry_mps: float, dt_s: float) -> float:
-        """Advance the front steer and the integral; return u_r = V_ry_dot (m/s^2)."""
+    def step(self, v_ox_mps: float, p1y_m: float, p1y_target_m: float, w_mps: float, v_ry_mps: float, dt_s: float,
+             delta_f_target_rad: float = 0.0) -> float:
+        """Advance the front steer and the integral; return u_r = V_ry_dot (m/s^2).
+
+        The targets are an equilibrium of the model: the body at P1y*, the front wheel at the steady
+        turn's kinematic angle delta_f*, the rear straight (V_ry* = W* = 0)."""
         k = self.table.at(v_ox_mps)
         err = p1y_m - p1y_target_m
-        u_r, u_f = (-k @ np.array([err, w_mps, v_ry_mps, self.delta_f_rad, self.q_ms])).tolist()
+        x = np.array([err, w_mps, v_ry_mps, self.delta_f_rad - delta_f_target_rad, self.q_ms])
+        u_r, u_f = (-k @ x).tolist()
         rate = max(-self.front_rate_max_rps, min(self.front_rate_max_rps, u_f))
         new = max(-self.front_steer_max_rad, min(self.front_steer_max_rad, self.delta_f_rad + rate * dt_s))
         self.delta_f_rate_rps = (new - self.delta_f_rad) / dt_s if dt_s > 0 else 0.0
@@ -132,23 +137,31 @@ class FrontRearBalance:
         return u_r
 
 
-def turn_accel_max(c: FrontRearConfig, v_soon_mps: float, l_m: float) -> float:
-    """The steady turn the front wheel may hold: V^2 tan(turn_steer_max)/L, faded in over the turn ramp."""
+def turn_accel_max(c: FrontRearConfig, v_soon_mps: float, l_m: float) -> tuple[float, float]:
+    """(lean, steer): the steady turns the front wheel may hold for a lean and for the rider's steer.
+
+    A lean is turned into only at speed (faded in over the turn ramp, within turn_steer_max_rad); the
+    steer's turn is the front wheel's kinematic one within steer_turn_max_rad at every speed.
+    """
     ramp = min(1.0, max(0.0, (v_soon_mps - c.turn_ramp_start_mps) / (c.turn_ramp_end_mps - c.turn_ramp_start_mps)))
-    return v_soon_mps**2 * math.tan(c.turn_steer_max_rad) / l_m * ramp
+    v2l = v_soon_mps**2 / l_m
+    return v2l * math.tan(c.turn_steer_max_rad) * ramp, v2l * math.tan(c.steer_turn_max_rad)
 
 
 def lean_target(steer_norm: float, p1yd_m: float | None, p1y_limit_m: float, d_mps2: float, omega_rps: float,
-                accel_max_mps2: float) -> float:
+                lean_accel_max_mps2: float, steer_accel_max_mps2: float = math.inf) -> float:
     """P1y* from the grip (or remote) steer, the remote's P1yd and the observed disturbance d.
 
-    The steady turn has a = omega^2 P1y* + d, kept within |a| <= accel_max; then |P1y*| <= the budget.
+    The steady turn has a = omega^2 P1y* + d: the steer's share (full steer: the roll budget's
+    acceleration, within steer_accel_max) plus the share of d the robot may turn into (within
+    lean_accel_max); the rest of d the body carries. Then |P1y*| <= the budget.
     """
     w2 = omega_rps**2
     base = 0.0 if p1yd_m is None else p1yd_m
-    wanted = max(-p1y_limit_m, min(p1y_limit_m, base + max(-1.0, min(1.0, steer_norm)) * p1y_limit_m))
-    a = max(-accel_max_mps2, min(accel_max_mps2, w2 * wanted + d_mps2))
-    return max(-p1y_limit_m, min(p1y_limit_m, (a - d_mps2) / w2))
+    steer = max(-1.0, min(1.0, steer_norm))
+    a_steer = steer * min(w2 * p1y_limit_m, steer_accel_max_mps2) + w2 * base
+    a_lean = max(-lean_accel_max_mps2, min(lean_accel_max_mps2, d_mps2))
+    return max(-p1y_limit_m, min(p1y_limit_m, (a_steer + a_lean - d_mps2) / w2))
 
 
 def brake_share(c: FrontRearConfig, roll_rad: float) -> float:

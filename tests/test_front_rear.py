@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import math
 
 import numpy as np
 import pytest
@@ -48,11 +49,26 @@ def test_the_rear_steer_alone_has_a_right_half_plane_zero_and_the_front_steer_do
 @pytest.mark.parametrize("steer,d", [(1.0, 0.0), (-1.0, 0.0), (0.0, FULL_LEAN_D), (1.0, -FULL_LEAN_D), (0.3, 0.05)])
 def test_the_lean_target_stays_in_the_budget_and_turns_into_a_lean_at_speed(steer, d):
     limit = 0.065
-    fast = front_rear.lean_target(steer, None, limit, d, G.omega_rps, accel_max_mps2=10.0)
-    crawl = front_rear.lean_target(steer, None, limit, d, G.omega_rps, accel_max_mps2=0.0)
+    fast = front_rear.lean_target(steer, None, limit, d, G.omega_rps, lean_accel_max_mps2=10.0)
+    crawl = front_rear.lean_target(steer, None, limit, d, G.omega_rps, lean_accel_max_mps2=0.0, steer_accel_max_mps2=0.0)
     assert abs(fast) <= limit + 1e-12 and abs(crawl) <= limit + 1e-12
     assert fast == pytest.approx(max(-limit, min(limit, steer * limit)))  # at speed: the steer's lean, a lean turns
-    assert crawl == pytest.approx(-d / W2)  # at a crawl: no turn, the body carries the lean
+    assert crawl == pytest.approx(-d / W2)  # at a crawl and no room to turn: the body carries the lean
+
+
+@pytest.mark.parametrize("v", [1.0, 2.0])
+def test_full_steer_turns_the_robot_at_every_speed_without_contact(v):
+    tw = Twin(seed=1, control=ControlConfig(locomotion_law="front_rear"))
+    st, yaws, peak = tw.reset(), [], 0.0
+    for k in range(int(14 / 0.01)):
+        t = k * 0.01
+        tw.set_rider(steer=1.0 if t > 6 else 0.0, throttle=speed_holder_throttle(v, st["v_ox_mps"], 0.5))
+        st = tw.step(0.01)
+        peak = max(peak, abs(st["roll_rad"])) if t > 6 else peak
+        if t > 11:
+            yaws.append(st["yaw_rate_rps"])
+    kinematic = v * math.tan(FrontRearConfig().steer_turn_max_rad) / G.l_m  # the front wheel's turn at its steady share
+    assert np.mean(yaws) > 0.8 * kinematic and st["outrigger_events"] == 0 and peak < 0.07
 
 
 def test_braking_waits_for_the_body_to_stand_up():
