@@ -152,14 +152,14 @@ def lean_target(steer_norm: float, p1yd_m: float | None, p1y_limit_m: float, d_m
                 lean_accel_max_mps2: float, steer_accel_max_mps2: float = math.inf) -> float:
     """P1y* from the grip (or remote) steer, the remote's P1yd and the observed disturbance d.
 
-    The steady turn has a = omega^2 P1y* + d: the steer's share (full steer: the roll budget's
-    acceleration, within steer_accel_max) plus the share of d the robot may turn into (within
+    The steady turn has a = omega^2 P1y* + d: the steer's and the remote P1yd's share (full steer:
+    the roll budget's acceleration; together within steer_accel_max) plus the share of d the robot may turn into (within
     lean_accel_max); the rest of d the body carries. Then |P1y*| <= the budget.
     """
     w2 = omega_rps**2
     base = 0.0 if p1yd_m is None else p1yd_m
     steer = max(-1.0, min(1.0, steer_norm))
-    a_steer = steer * min(w2 * p1y_limit_m, steer_accel_max_mps2) + w2 * base
+    a_steer = max(-steer_accel_max_mps2, min(steer_accel_max_mps2, w2 * (steer * p1y_limit_m + base)))
     a_lean = max(-lean_accel_max_mps2, min(lean_accel_max_mps2, d_mps2))
     return max(-p1y_limit_m, min(p1y_limit_m, (a_steer + a_lean - d_mps2) / w2))
 
