@@ -32,6 +32,7 @@ import numpy as np
 
 from control.controller import Commands, Sensors
 from control.rotations import roll_pitch_yaw
+from twin.actuators import ActuatorLimits, LimitedActuators
 from twin.model.loader import load_model
 from twin.model.table1 import table1
 from twin.sensors import LIMB_AND_NECK_JOINTS, SensorConfig, SensorLayer
@@ -117,7 +118,7 @@ class MujocoBackend:
 
     def __init__(self, rider: bool = True, terrain: str = "flat", seed: int = 0, rider_mass_kg: float = 70.0,
                  cog_height_offset_m: float = 0.0, sensors: SensorConfig | None = None, inertia_scale: float = 1.0,
-                 terrain_angle_rad: float | None = None) -> None:
+                 terrain_angle_rad: float | None = None, actuator_limits: ActuatorLimits | None = None) -> None:
         self.rider_present = bool(rider)
         self.seed = seed
         self.model = load_model(rider=self.rider_present, rider_mass_kg=rider_mass_kg, terrain=terrain,
@@ -134,6 +135,7 @@ class MujocoBackend:
         self._joint_qadr = {n: int(m.joint(n).qposadr[0]) for n in names}
         self.rear_wheel_dof = int(m.joint("rear_wheel").dofadr[0])
         self.commanded_joints = LIMB_AND_NECK_JOINTS  # the joint targets a Commands carries
+        self.limited = None if actuator_limits is None else LimitedActuators(actuator_limits)
         self.reset()
 
     # -- the world (simulated backends only) ------------------------------------------------
@@ -148,6 +150,8 @@ class MujocoBackend:
         self._pushed = False
         self._last_targets = None
         self._sample: Sensors | None = None
+        if getattr(self, "limited", None) is not None:
+            self.limited.reset()
         self.outrigger_events = 0
         self.outrigger_contact = False
         self.events: list = []
@@ -171,7 +175,7 @@ class MujocoBackend:
 
     def apply(self, commands: Commands | None, steps: int = 0, measure_after: bool = False) -> None:
         if commands is not None:
-            self._write(commands)
+            self._write(commands if self.limited is None else self._limit(commands, max(steps, 1)))
             self._check_contacts()  # at the control rate: an outrigger touch lasts far longer
         for _ in range(steps):
             self._physics_step()
@@ -179,6 +183,14 @@ class MujocoBackend:
 
     def close(self) -> None:
         pass
+
+    def _limit(self, cmd: Commands, steps: int) -> Commands:
+        """Motor limits on what the plant receives (twin/actuators.py); held for `steps` physics steps."""
+        dt = steps * float(self.model.opt.timestep)
+        lim = self.limited
+        front, rear = lim.steer(cmd.front_steer_rad, cmd.rear_steer_rad, dt)
+        tau = lim.drive(cmd.rear_wheel_torque_nm, float(self.data.qvel[self.rear_wheel_dof]))
+        return Commands(front, rear, tau, lim.servos(cmd.joint_targets_rad, dt))
 
     def _write(self, cmd: Commands) -> None:
         ctrl, a = self.data.ctrl, self.act

@@ -42,6 +42,7 @@ import weakref
 import zenoh
 
 from control.controller import Commands, Sensors
+from twin.actuators import ActuatorLimits
 from twin.backend import MujocoBackend, commands_from_dict, commands_to_dict, sensors_from_dict, sensors_to_dict
 from twin.bus import encode, zenoh_config
 from twin.limits import finite_number
@@ -73,8 +74,9 @@ class PlantTopics:
 
 def plant_args_to_json(args: dict) -> str:
     out = dict(args)
-    if isinstance(out.get("sensors"), SensorConfig):
-        out["sensors"] = dataclasses.asdict(out["sensors"])
+    for key in ("sensors", "actuator_limits"):
+        if dataclasses.is_dataclass(out.get(key)):
+            out[key] = dataclasses.asdict(out[key])
     return json.dumps(out)
 
 
@@ -82,6 +84,8 @@ def plant_args_from_json(text: str) -> dict:
     args = json.loads(text)
     if args.get("sensors") is not None:
         args["sensors"] = SensorConfig(**args["sensors"])
+    if args.get("actuator_limits") is not None:
+        args["actuator_limits"] = ActuatorLimits(**args["actuator_limits"])
     return args
 
 

@@ -24,6 +24,7 @@ from control.controller import Controller, RemoteCommand
 from twin.geometry import robot_geometry
 from twin.model.loader import DEFAULT_RIDER_MASS_KG, RIDER_MASS_RANGE_KG, load_model
 from twin.model.table1 import table1
+from twin.actuators import ActuatorLimits
 from twin.backend import MujocoBackend
 from twin.sensors import SensorConfig
 from twin.state import STATE_SCHEMA_VERSION, build_state
@@ -81,6 +82,7 @@ class Twin:
             70 kg, whatever the plant's). The controller's parameters come from the nominal model.
         cog_height_offset_m: plant variation, the CoG moved up (+) or down; the controller is not told.
         inertia_scale: plant variation, every body's central inertia times this (twin/model/loader.py).
+        actuator_limits: motor limits in the plant (twin/actuators.py); None (default): MuJoCo's own only.
         sensors: noise / bias / latency of the sensor layer.
         control: controller configuration (its vef flag is overridden by `vef`).
         plant: "inprocess" (MuJoCo here, the default) or "process": the plant in its own process,
@@ -99,6 +101,7 @@ class Twin:
         cog_height_offset_m: float = 0.0,
         inertia_scale: float = 1.0,
         terrain_angle_rad: float | None = None,
+        actuator_limits: ActuatorLimits | None = None,
         sensors: SensorConfig | None = None,
         control: ControlConfig | None = None,
         plant: str = "inprocess",
@@ -120,7 +123,7 @@ class Twin:
         self.sensor_config = sensors or SensorConfig()
         plant_args = dict(rider=self.rider_present, terrain=terrain, seed=seed, rider_mass_kg=rider_mass_kg,
                           cog_height_offset_m=cog_height_offset_m, sensors=self.sensor_config, inertia_scale=inertia_scale,
-                          terrain_angle_rad=terrain_angle_rad)
+                          terrain_angle_rad=terrain_angle_rad, actuator_limits=actuator_limits)
         if plant == "inprocess":
             self.backend = MujocoBackend(**plant_args)
         else:  # the MuJoCo plant in its own process, behind the robot-level Zenoh messages (twin/plant.py)

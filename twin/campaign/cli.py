@@ -43,6 +43,7 @@ def main(argv=None) -> int:
     run.add_argument("--quiet", action="store_true", help="no progress bar")
     run.add_argument("--law", default="paper", choices=["paper", "front_rear"],
                      help="the locomotion law: the paper's (default) or both steered wheels (control/front_rear.py)")
+    run.add_argument("--actuator-limits", action="store_true", help="motor limits in the plant (twin/actuators.py)")
     rep = sub.add_parser("replay", help="re-simulate an input trace exactly and print its final state")
     rep.add_argument("trace")
     rep.add_argument("--fields", default="t,mode,roll_rad,v_ox_mps,delta_r_rad,outrigger_events",
@@ -53,7 +54,8 @@ def main(argv=None) -> int:
         try:
             summary = run_campaign(args.profiles, rides=args.rides, seconds=args.seconds, workers=args.workers,
                                    out=args.out, seed=args.seed, vary=not args.no_vary, ray_address=args.ray,
-                                   progress=not args.quiet, law=args.law)
+                                   progress=not args.quiet, law=args.law,
+                                   actuator_limits=args.actuator_limits)
         except (ValueError, RuntimeError) as e:
             print(f"twin-campaign: {e}", file=sys.stderr)
             return 2

@@ -15,7 +15,7 @@ from twin.sensors import SensorConfig
 FALL_ROLL_RAD = ModeConfig().fallen_roll_rad  # a ride that rolls this far (truth) has fallen
 
 
-def vary_plant(profile_name: str, rider: bool, seed: int, law: str = "paper") -> Plant:
+def vary_plant(profile_name: str, rider: bool, seed: int, law: str = "paper", actuator_limits: bool = False) -> Plant:
     """The plant variations the controller is not told about (issue 15): rider mass 45-110 kg,
     CoG height +-5 cm, IMU bias, sensor noise x1 to x2."""
     r = np.random.default_rng([seed, 7])
@@ -35,7 +35,7 @@ def vary_plant(profile_name: str, rider: bool, seed: int, law: str = "paper") ->
         rider=rider, seed=int(seed), terrain="flat",
         rider_mass_kg=round(float(r.uniform(45.0, 110.0)), 3) if rider else 70.0,
         cog_height_offset_m=round(float(r.uniform(-0.05, 0.05)), 4),
-        sensors=dataclasses.asdict(sensors), law=law,
+        sensors=dataclasses.asdict(sensors), law=law, actuator_limits=actuator_limits,
     )
 
 
@@ -45,13 +45,14 @@ def ride_seed(profile_name: str, index: int, base_seed: int = 0) -> int:
 
 
 def run_ride(profile_name: str, seed: int, seconds: float, vary: bool = True, keep_trace: str = "fail",
-             law: str = "paper") -> dict:
+             law: str = "paper", actuator_limits: bool = False) -> dict:
     """Ride for `seconds` (or until the robot falls). Returns the ride's record (JSON types).
 
     keep_trace: "fail" (only a failing ride carries its trace), "always" or "never".
     """
     profile = make_profile(profile_name, seed)
-    plant = vary_plant(profile_name, profile.rider, seed, law) if vary else Plant(rider=profile.rider, seed=int(seed), law=law)
+    plant = (vary_plant(profile_name, profile.rider, seed, law, actuator_limits) if vary
+             else Plant(rider=profile.rider, seed=int(seed), law=law, actuator_limits=actuator_limits))
     tw = plant.build()
     state = tw.reset()
     trace = InputTrace(plant, seconds, meta={"profile": profile_name})
@@ -87,7 +88,7 @@ def run_ride(profile_name: str, seed: int, seconds: float, vary: bool = True, ke
         "capsized": capsized, "fallen_t": fallen_t, "outrigger_events": contacts,
         "contact_free": contacts == 0, "first_contact_t": first_contact_t,
         "peak_roll_rad": round(peak_roll, 6), "modes": sorted(modes),
-        "plant": {"rider": plant.rider, "law": plant.law, "rider_mass_kg": plant.rider_mass_kg,
+        "plant": {"rider": plant.rider, "law": plant.law, "actuator_limits": plant.actuator_limits, "rider_mass_kg": plant.rider_mass_kg,
                   "cog_height_offset_m": plant.cog_height_offset_m,
                   "imu_roll_bias_rad": plant.sensors["imu_roll_bias_rad"],
                   "gyro_bias_rps": plant.sensors["gyro_bias_rps"],

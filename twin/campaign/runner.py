@@ -26,8 +26,8 @@ FAILING_DIR = "failing"
 
 
 def _ride_job(job: tuple) -> dict:
-    profile, index, seed, seconds, vary, law = job
-    rec = run_ride(profile, seed, seconds, vary=vary, law=law)
+    profile, index, seed, seconds, vary, law, limits = job
+    rec = run_ride(profile, seed, seconds, vary=vary, law=law, actuator_limits=limits)
     rec["index"] = index
     return rec
 
@@ -104,7 +104,8 @@ def summarize(records: list, profiles: list) -> dict:
 
 def run_campaign(profiles, rides: int = 200, seconds: float = 60.0, workers: int | None = None,
                  out: str | os.PathLike = "campaign", seed: int = 0, vary: bool = True,
-                 ray_address: str | None = None, progress: bool = True, report: bool = True, law: str = "paper") -> dict:
+                 ray_address: str | None = None, progress: bool = True, report: bool = True, law: str = "paper",
+                 actuator_limits: bool = False) -> dict:
     """Run `rides` rides of `seconds` per profile; write summary.json, rides.jsonl, report.png, failing/.
 
     Returns the summary (the contents of summary.json).
@@ -128,7 +129,7 @@ def run_campaign(profiles, rides: int = 200, seconds: float = 60.0, workers: int
         raise ValueError(f"workers must be >= 1, got {workers}")
     out = Path(out)
     (out / FAILING_DIR).mkdir(parents=True, exist_ok=True)
-    jobs = [(p, i, ride_seed(p, i, seed), float(seconds), vary, law) for p in profiles for i in range(rides)]
+    jobs = [(p, i, ride_seed(p, i, seed), float(seconds), vary, law, bool(actuator_limits)) for p in profiles for i in range(rides)]
     t0 = time.monotonic()
     gen = _run_ray(jobs, ray_address, progress) if ray_address else _run_local(jobs, workers, progress)
     records = []
@@ -145,7 +146,7 @@ def run_campaign(profiles, rides: int = 200, seconds: float = 60.0, workers: int
     summary = summarize(records, profiles)
     sim_s = sum(r["seconds"] for r in records)
     summary.update({
-        "rides_per_profile": rides, "seconds_per_ride": seconds, "law": law, "campaign_seed": seed, "plant_variations": vary,
+        "rides_per_profile": rides, "seconds_per_ride": seconds, "law": law, "actuator_limits": bool(actuator_limits), "campaign_seed": seed, "plant_variations": vary,
         "workers": 0 if ray_address else workers, "ray": ray_address, "wall_s": round(wall, 2),
         "simulated_s": round(sim_s, 2), "sim_s_per_wall_s": round(sim_s / wall, 2) if wall > 0 else None,
     })

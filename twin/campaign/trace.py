@@ -16,6 +16,7 @@ from importlib import metadata
 from pathlib import Path
 
 from control.config import ControlConfig
+from twin.actuators import ActuatorLimits
 from twin.sensors import SensorConfig
 from twin.twin import Twin
 
@@ -43,11 +44,13 @@ class Plant:
     sensors: dict = dataclasses.field(default_factory=lambda: dataclasses.asdict(SensorConfig()))
     vef: bool = True
     law: str = "paper"  # the controller's locomotion law (control/config.py LOCOMOTION_LAWS)
+    actuator_limits: bool = False  # the motor limits of twin/actuators.py (defaults) in the plant
 
     def build(self) -> Twin:
         return Twin(rider=self.rider, vef=self.vef, terrain=self.terrain, seed=self.seed,
                     rider_mass_kg=self.rider_mass_kg, cog_height_offset_m=self.cog_height_offset_m,
-                    sensors=SensorConfig(**self.sensors), control=ControlConfig(locomotion_law=self.law))
+                    sensors=SensorConfig(**self.sensors), control=ControlConfig(locomotion_law=self.law),
+                    actuator_limits=ActuatorLimits() if self.actuator_limits else None)
 
 
 @dataclasses.dataclass
