@@ -62,6 +62,7 @@ class RobotGeometry:
     m_lateral_rear_kg: float
     m_forward_kg: float
     outrigger_rad: float = OUTRIGGER_LIMIT_RAD
+    imu_height_m: float = 0.0  # the IMU above the wheels' contact line (for the attitude estimator)
 
 
 @dataclasses.dataclass(frozen=True)
@@ -269,6 +270,11 @@ class ControlConfig:
     # "paper": Eq. (u_run) with the VEF and the envelope governor; "front_rear": both steered wheels
     # balance above front_rear.active_above_mps (control/front_rear.py, ours).
     locomotion_law: str = "paper"
+    # Where phi_b and pitch come from: "imu" (the IMU's own attitude output, default) or "estimator"
+    # (our complementary filter of gyro and accelerometer, control/attitude.py); the estimate is
+    # computed and published either way.
+    attitude_source: str = "imu"
+    attitude_filter_s: float = 1.0
     vef_enabled: bool = True
     balance_rate_hz: float = 500.0  # the twin samples sensors and runs balance at this rate
 

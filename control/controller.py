@@ -18,6 +18,7 @@ from control.envelope import Envelope, EnvelopeStatus, delta_f_model_dot
 from control.estimation import Estimate, estimate
 from control.gains import GainSchedule, Gains, check_stable
 from control.config import FORELIMBS, LIMBS, LOCOMOTION_LAWS, ControlConfig, RobotGeometry, speed_limit_mps
+from control.attitude import ComplementaryFilter
 from control.cpg import Cpg
 from control.ik import LevenbergMarquardtIK
 from control.mode import FALLEN, HALF_PI, LOCOMOTION, STANDSTILL, SUPPORT, TRANSITION, ModeMachine
@@ -86,6 +87,7 @@ class Sensors:
     joint_pos_rad: dict
     grip_steer: float = 0.0
     grip_pull: float = 0.0
+    imu_accel_mps2: tuple | None = None  # specific force in the body frame (m/s^2), when the IMU has an accelerometer
 
 
 @dataclasses.dataclass
@@ -126,6 +128,8 @@ class Controller:
             p1yd_rate_max_mps=e.p1yd_rate_max_mps,
             rear_steer_ss_max_rad=e.rear_steer_ss_max_rad,
         )
+        if config.attitude_source not in ("imu", "estimator"):
+            raise ValueError(f"attitude_source must be 'imu' or 'estimator', got {config.attitude_source!r}")
         if config.locomotion_law not in LOCOMOTION_LAWS:
             raise ValueError(f"locomotion_law must be one of {list(LOCOMOTION_LAWS)}, got {config.locomotion_law!r}")
         cf = config.front_rear
@@ -172,6 +176,8 @@ class Controller:
         self._rest_q_limb = {j: list(q) for j, q in self.q_limb.items()}
         self._rest_targets = self._joint_targets
         self._t = None
+        self.attitude = ComplementaryFilter(self.config.attitude_filter_s, imu_height_m=self.geometry.imu_height_m)
+        self.roll_est_rad: float | None = None
         self._p1yd_applied = 0.0
         self.support_x_m = 0.0  # the support's displacement at standstill (standstill.support_feedback)
         self.tau_fore_aft_nm = 0.0
@@ -208,7 +214,8 @@ class Controller:
         gains_now = self.gain_schedule.step(dt_s)
         if gains_now is not self._applied_gains:
             self._apply_gains(gains_now)
-        e = estimate(s, self.geometry)
+        att = self._attitude(s, dt_s)
+        e = estimate(s, self.geometry, att if self.config.attitude_source == "estimator" else None)
         self._filter_wheel_accel(e.omega_r_rps, dt_s)
         d = inputs.arbitrate(s.grip_pull, s.grip_steer, remote, self.rider_present, e.v_ox_mps,
                              self.config.drive, self.config.mode.throttle_start)
@@ -418,6 +425,19 @@ class Controller:
         self.rear_steer_target_rad = max(-HALF_PI, min(HALF_PI, self.rear_steer_target_rad + rate * dt_s))
         return tau
 
+    def _attitude(self, s: Sensors, dt_s: float) -> tuple[float, float] | None:
+        """The complementary filter (control/attitude.py) on this tick's gyro and accelerometer."""
+        if s.imu_accel_mps2 is None:
+            return None
+        g = self.geometry
+        v_ox = g.r_r_m * s.rear_wheel_rps * math.cos(s.rear_steer_rad)
+        v_ox_dot = g.r_r_m * self.wheel_accel_rps2 * math.cos(s.rear_steer_rad)
+        v_ry = locomotion.v_ry(g.r_r_m, s.rear_wheel_rps, s.rear_steer_rad)
+        v_oy = (g.l_f_m / g.l_m) * v_ry + ((g.l_m - g.l_f_m) / g.l_m) * v_ox * s.front_steer_rad
+        roll, pitch = self.attitude.step(s.imu_gyro_rps, s.imu_accel_mps2, v_ox, v_ox_dot, dt_s, v_oy)
+        self.roll_est_rad = roll
+        return roll, pitch
+
     def _filter_wheel_accel(self, omega_r: float, dt_s: float) -> None:
         if self.prev_wheel_rps is not None and dt_s > 0:
             raw = (omega_r - self.prev_wheel_rps) / dt_s
@@ -481,6 +501,7 @@ class Controller:
         out.update(
             mode=self.mode,
             gait=self.cpg.gait,
+            roll_est_rad=self.roll_est_rad,
             theta_cpg_rad=self.cpg.theta_cpg_rad,
             limbs={
                 j: {

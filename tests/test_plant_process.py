@@ -70,7 +70,7 @@ def test_the_robot_topics_carry_only_robot_level_fields(process_twin):
     cmd = next(m["commands"] for m in seen["commands"] if m["commands"] is not None)
     assert set(cmd) == set(COMMAND_FIELDS) | {"joint_targets_rad"}
     sample = next(m["sensors"] for m in seen["sensors"] if m["sensors"] is not None)
-    assert set(sample) == set(SENSOR_FIELDS) | {"imu_quat_wxyz", "imu_gyro_rps", "joint_pos_rad"}
+    assert set(sample) == set(SENSOR_FIELDS) | {"imu_quat_wxyz", "imu_gyro_rps", "imu_accel_mps2", "joint_pos_rad"}
     assert all(set(m) == {"seq", "commands", "steps", "measure"} for m in seen["commands"])
 
 

@@ -64,6 +64,8 @@ def sensors_to_dict(s: Sensors) -> dict:
     out = {"imu_quat_wxyz": [float(x) for x in s.imu_quat_wxyz], "imu_gyro_rps": [float(x) for x in s.imu_gyro_rps]}
     out.update({k: float(getattr(s, k)) for k in SENSOR_FIELDS})
     out["joint_pos_rad"] = {k: float(v) for k, v in s.joint_pos_rad.items()}
+    if s.imu_accel_mps2 is not None:
+        out["imu_accel_mps2"] = [float(x) for x in s.imu_accel_mps2]
     return out
 
 
@@ -93,7 +95,9 @@ def sensors_from_dict(d: dict, joints: typing.Iterable[str]) -> Sensors:
     fields = {k: _finite(k, d.get(k)) for k in SENSOR_FIELDS}
     return Sensors(imu_quat_wxyz=_vector("imu_quat_wxyz", d.get("imu_quat_wxyz"), 4),
                    imu_gyro_rps=list(_vector("imu_gyro_rps", d.get("imu_gyro_rps"), 3)),
-                   joint_pos_rad=_names("joint_pos_rad", d.get("joint_pos_rad"), joints), **fields)
+                   joint_pos_rad=_names("joint_pos_rad", d.get("joint_pos_rad"), joints),
+                   imu_accel_mps2=None if d.get("imu_accel_mps2") is None else _vector("imu_accel_mps2", d["imu_accel_mps2"], 3),
+                   **fields)
 
 
 def commands_to_dict(c: Commands) -> dict:

@@ -21,7 +21,7 @@ from control.config import LIMBS, LOCOMOTION_LAWS
 from control.mode import MODES
 from twin.commands import EmptyCommand, PushCommand, RemoteCommand, ResetCommand, RiderCommand, SupportCommand
 
-STATE_SCHEMA_VERSION = 6  # 2: envelope, fallen, mode 'fallen'; 3: v_ox_est_mps; 4: gains; 5: replay; 6: law
+STATE_SCHEMA_VERSION = 7  # 2: envelope, fallen, mode 'fallen'; 3: v_ox_est_mps; 4: gains; 5: replay; 6: law; 7: roll_est_rad
 
 
 class _Part(BaseModel):
@@ -83,12 +83,14 @@ class Base(_Part):
 class State(_Part):
     """`koraidon/state`: SI units in the names; x forward, y left, z up; roll positive about +x."""
 
-    schema_: Literal[6] = Field(alias="schema")
+    schema_: Literal[7] = Field(alias="schema")
     t: float = Field(description="simulated time, s")
     seq: int
     mode: Literal[MODES]  # type: ignore[valid-type]
     gait: Literal["stop", "trot", "gallop"]
     roll_rad: float
+    roll_est_rad: float | None = Field(
+        description="the attitude estimator's phi_b against gravity (control/attitude.py); roll_rad is the truth against the road")
     pitch_rad: float
     yaw_rad: float
     yaw_rate_rps: float

@@ -41,4 +41,13 @@ def robot_geometry(model: mujoco.MjModel, table: TableI | None = None) -> RobotG
         m_lateral_rear_kg=t.m_lateral_rear_kg,
         m_forward_kg=t.m_forward_kg,
         outrigger_rad=t.outrigger_angle_rad,
+        imu_height_m=_imu_height_m(model),
     )
+
+
+def _imu_height_m(model: mujoco.MjModel) -> float:
+    """The IMU site's height above the ground in the home keyframe (the wheels' contact line is on it)."""
+    data = mujoco.MjData(model)
+    mujoco.mj_resetDataKeyframe(model, data, model.keyframe("home").id)
+    mujoco.mj_kinematics(model, data)
+    return float(data.site_xpos[model.site("imu").id][2])

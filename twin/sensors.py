@@ -40,10 +40,12 @@ class SensorConfig:
     wheel_speed_noise_rps: float = 0.01
     grip_noise: float = 0.01
     latency_steps: int = 1  # in control ticks
+    accel_noise_mps2: float = 0.02  # a MEMS accelerometer's noise at 500 Hz
+    accel_bias_mps2: float = 0.0  # on every axis
 
     @staticmethod
     def ideal() -> "SensorConfig":
-        return SensorConfig(0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0)
+        return SensorConfig(0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0, 0.0, 0.0)
 
 
 class SensorLayer:
@@ -54,6 +56,9 @@ class SensorLayer:
         adr = lambda name: int(model.sensor(name).adr[0])  # noqa: E731
         self._quat = adr("imu_quat")
         self._gyro = adr("imu_gyro")
+        self._accel = adr("imu_accel")
+        # The accelerometer draws from its own stream, so adding it left every other channel's noise as it was.
+        self.accel_rng = np.random.default_rng([seed, 11])
         self._front = adr("front_steer_pos")
         self._rear = adr("rear_steer_pos")
         self._wheel = adr("rear_wheel_vel")
@@ -91,6 +96,8 @@ class SensorLayer:
             joint_pos_rad=joints,
             grip_steer=max(-1.0, min(1.0, grip_steer + c.grip_noise * float(n[19]))),
             grip_pull=max(-1.0, min(1.0, grip_pull + c.grip_noise * float(n[20]))),
+            imu_accel_mps2=tuple((sd[self._accel:self._accel + 3] + c.accel_bias_mps2
+                                  + c.accel_noise_mps2 * self.accel_rng.standard_normal(3)).tolist()),
         )
         self._queue.append(sample)
         return self._queue[0]

@@ -28,6 +28,7 @@ def build_state(tw) -> dict:
         "mode": t["mode"],
         "gait": t["gait"],
         "roll_rad": truth["roll_rad"],
+        "roll_est_rad": t["roll_est_rad"],
         "pitch_rad": truth["pitch_rad"],
         "yaw_rad": truth["yaw_rad"],
         "yaw_rate_rps": truth["yaw_rate_rps"],

@@ -35,7 +35,7 @@ class Recorder:
 
     def _keep(self, s: dict) -> None:
         row = {
-            "t": s["t"], "roll": s["roll_rad"], "delta_r": s["delta_r_rad"], "delta_f": s["delta_f_rad"],
+            "t": s["t"], "roll": s["roll_rad"], "roll_est": s["roll_est_rad"] if s.get("roll_est_rad") is not None else float("nan"), "delta_r": s["delta_r_rad"], "delta_f": s["delta_f_rad"],
             "v_ox": s["v_ox_mps"], "tau": s["tau_drive_nm"], "tau_fa": s["tau_fore_aft_nm"],
             "p1y": s["p1y_m"], "p1yd": s["p1yd_m"], "v_by": s["v_by_mps"], "v_byd": s["v_byd_mps"],
             "yaw": s["yaw_rad"], "yaw_rate": s["yaw_rate_rps"], "x": s["base"]["pos_m"][0], "y": s["base"]["pos_m"][1],

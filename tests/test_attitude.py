@@ -1,0 +1,69 @@
+"""The attitude estimator (control/attitude.py, issue 12 item 2): gyro + accelerometer, right in turns."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from control.attitude import ComplementaryFilter, gravity_angles
+from twin.campaign.profiles import speed_holder_throttle
+from twin.scenarios.library import ride
+from twin.twin import Twin
+
+
+@pytest.mark.parametrize("roll,pitch", [(0.0, 0.0), (0.05, 0.0), (-0.08, 0.02), (0.3, -0.1)])
+def test_gravity_angles_invert_the_specific_force_of_a_tilted_body(roll, pitch):
+    f = 9.81 * np.array([-math.sin(pitch), math.sin(roll) * math.cos(pitch), math.cos(roll) * math.cos(pitch)])
+    assert gravity_angles(f) == pytest.approx((roll, pitch), abs=1e-12)
+
+
+def test_the_estimate_stays_within_5_mrad_of_the_truth_through_the_ride_scenario():
+    s = ride(0).series
+    after_levelling = s["t"] > 1.0
+    err = np.abs(s["roll_est"][after_levelling] - s["roll"][after_levelling])
+    assert err.max() < 0.005, err.max()  # measured 0.0014 rad: gallop, trot, a lean turn, a steer turn, a stop
+
+
+def _full_steer_errors(v: float):
+    """The twin's estimate, and a naive tilt (no turn compensation) fed the very same samples."""
+    tw = Twin(seed=0)
+    naive = ComplementaryFilter(1.0, compensate_turns=False)
+    inner = tw.controller.step
+
+    def step(sensors, remote, dt_s, support_requested=False):
+        naive.step(sensors.imu_gyro_rps, sensors.imu_accel_mps2, 0.0, 0.0, dt_s)
+        return inner(sensors, remote, dt_s, support_requested)
+
+    tw.controller.step = step
+    st = tw.reset()
+    ours, theirs = [], []
+    for k in range(int(14 / 0.01)):
+        t = k * 0.01
+        tw.set_rider(steer=1.0 if t > 6 else 0.0, throttle=speed_holder_throttle(v, st["v_ox_mps"], 0.5))
+        st = tw.step(0.01)
+        if t > 6:
+            ours.append(abs(st["roll_est_rad"] - st["roll_rad"]))
+            theirs.append(abs(naive.roll_rad - st["roll_rad"]))
+    return max(ours), max(theirs), st["yaw_rate_rps"]
+
+
+def test_at_1_5_mps_with_full_steer_the_estimate_stays_within_10_mrad_where_a_naive_tilt_does_not():
+    ours, naive, yaw = _full_steer_errors(1.5)
+    assert yaw > 0.3  # a real turn
+    assert ours < 0.01, ours  # measured 0.0024 rad
+    assert naive > 3 * ours  # the centripetal acceleration fools the uncompensated accelerometer
+
+
+def test_the_controller_can_balance_on_the_estimate():
+    from control.config import ControlConfig
+
+    tw = Twin(seed=0, control=ControlConfig(attitude_source="estimator"))
+    st = tw.reset()
+    for k in range(int(12 / 0.01)):
+        tw.set_rider(throttle=speed_holder_throttle(1.5 if k > 200 else 0.0, st["v_ox_mps"], 0.5))
+        st = tw.step(0.01)
+    assert st["mode"] == "locomotion" and st["outrigger_events"] == 0 and abs(st["roll_rad"]) < 0.02
+    with pytest.raises(ValueError, match="attitude_source"):
+        Twin(control=ControlConfig(attitude_source="magic"))
