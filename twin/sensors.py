@@ -17,7 +17,8 @@ import mujoco
 import numpy as np
 
 from control.controller import LIMB_JOINTS, NECK_JOINTS, Sensors
-from twin.terrain import gravity_tilt_quat, quat_mul
+from control.rotations import quat_mul
+from twin.terrain import gravity_tilt_quat
 
 LIMB_AND_NECK_JOINTS = tuple(n for joints in LIMB_JOINTS.values() for n in joints) + NECK_JOINTS
 
@@ -77,7 +78,7 @@ class SensorLayer:
         q = self._quat
         w, x, y, z = sd[q:q + 4].tolist()
         if self._tilt is not None:
-            w, x, y, z = quat_mul(self._tilt, (w, x, y, z))
+            w, x, y, z = quat_mul(self._tilt, (w, x, y, z)).tolist()
         droll = c.imu_roll_bias_rad + c.imu_roll_noise_rad * float(n[0])
         if droll:  # the attitude error as a small rotation about the body x axis: q * (cos, sin, 0, 0)
             ch, sh = math.cos(droll / 2), math.sin(droll / 2)

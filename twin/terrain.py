@@ -52,10 +52,3 @@ def gravity_tilt_quat(gravity_mps2) -> tuple[float, float, float, float]:
     half = 0.5 * math.atan2(s, c)
     ax = axis / s * math.sin(half)
     return (math.cos(half), float(ax[0]), float(ax[1]), float(ax[2]))
-
-
-def quat_mul(a, b) -> tuple[float, float, float, float]:
-    aw, ax, ay, az = a
-    bw, bx, by, bz = b
-    return (aw * bw - ax * bx - ay * by - az * bz, aw * bx + ax * bw + ay * bz - az * by,
-            aw * by - ax * bz + ay * bw + az * bx, aw * bz + ax * by - ay * bx + az * bw)
