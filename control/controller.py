@@ -274,8 +274,17 @@ class Controller:
         if v_byd_vef is not None:
             self.vef.v_byd_mps = v_byd = v_byd_vef  # the VEF saturates (no wind-up)
         u = locomotion.running_input(gains, p1y, p1yd, v_by, v_byd, v_ry)
+        self._rear_steer_and_fore_aft(u, e, dt_s)
+        v_limit = env.speed_limit_mps(self.v_limit_mps, v_ox) if c.envelope.enabled else self.v_limit_mps
+        tau = inputs.speed_limited(d.tau_demand_nm + self.tau_fore_aft_nm, v_ox, v_limit, c.drive)
+        return LawOutput(u, v_byd, delta_f, p1yd, tau)
+
+    def _rear_steer_and_fore_aft(self, u_mps2: float, e: Estimate, dt_s: float) -> None:
+        """Both locomotion laws: V_ry_dot = u to the rear steer by the steering-rate equation (after
+        Eq. (u_run)), clamped; and the fore-aft perturbation torque of Sec. III-D while the legs move."""
+        g, c = self.geometry, self.config
         rate = locomotion.steering_rate(
-            u, g.r_r_m, e.omega_r_rps, self.wheel_accel_rps2, e.delta_r_rad,
+            u_mps2, g.r_r_m, e.omega_r_rps, self.wheel_accel_rps2, e.delta_r_rad,
             c.balance.min_rolling_speed_mps, c.balance.steer_rate_max_rps,
         )
         lim = c.balance.locomotion_steer_max_rad
@@ -285,9 +294,6 @@ class Controller:
             if c.fore_aft.enabled and self.cpg.gait != "stop"
             else 0.0
         )
-        v_limit = env.speed_limit_mps(self.v_limit_mps, v_ox) if c.envelope.enabled else self.v_limit_mps
-        tau = inputs.speed_limited(d.tau_demand_nm + self.tau_fore_aft_nm, v_ox, v_limit, c.drive)
-        return LawOutput(u, v_byd, delta_f, p1yd, tau)
 
     def _front_rear_active(self, e: Estimate) -> bool:
         """The front-and-rear law's speed range, with hysteresis; a bumpless hand-over either way."""
@@ -324,17 +330,7 @@ class Controller:
         df_target = max(-lim_f, min(lim_f, g.l_m * a_turn / max(v_ox, cf.active_above_mps) ** 2))
         u = fr.step(max(v_ox, 0.0), e.p1y_m, self._p1y_target_m, e.v_by_mps, e.v_ry_mps, dt_s, df_target)
         env.delta_f_rad, env.delta_f_rate_rps = fr.delta_f_rad, fr.delta_f_rate_rps
-        rate = locomotion.steering_rate(
-            u, g.r_r_m, e.omega_r_rps, self.wheel_accel_rps2, e.delta_r_rad,
-            c.balance.min_rolling_speed_mps, c.balance.steer_rate_max_rps,
-        )
-        lim = c.balance.locomotion_steer_max_rad
-        self.rear_steer_target_rad = max(-lim, min(lim, self.rear_steer_target_rad + rate * dt_s))
-        self.tau_fore_aft_nm = (
-            fore_aft.perturbation_torque(self.cpg.theta_rad, c.fore_aft.accel_amplitude_mps2, g.m_kg, g.r_r_m, c.trajectory.duty_factor)
-            if c.fore_aft.enabled and self.cpg.gait != "stop"
-            else 0.0
-        )
+        self._rear_steer_and_fore_aft(u, e, dt_s)
         wanted = front_rear.lean_target(d.steer, p1yd_req, env.p1y_limit_m, env.d_slow_mps2, g.omega_rps, lean_max)
         limited = ("steer",) if abs(wanted - target) > 1e-4 and abs(d.steer) > 1e-3 else ()
         env.status = EnvelopeStatus(

@@ -138,6 +138,18 @@ class Service:
         return time.monotonic() - t0 if not alive else float("inf")
 
 
+@contextlib.contextmanager
+def running_service(extra: list[str] | None = None, stop_within_s: float = 5.0):
+    """A Service online for the block, then stopped; the stop must take under stop_within_s."""
+    s = Service(extra=extra)
+    try:
+        s.wait_online()
+        yield s
+    finally:
+        took = s.stop()
+        assert took < stop_within_s, f"launcher took {took:.1f} s to stop:\n{s.logs()}"
+
+
 def events_since(service: Service, after_seq: int) -> list:
     return service.client.get("/api/events", params={"after_seq": after_seq, "limit": 500}).json()
 

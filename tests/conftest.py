@@ -19,15 +19,10 @@ def artifacts_dir() -> Path:
 @pytest.fixture(scope="module")
 def service():
     """The whole service (launcher, twin, API; no 3D view), online, stopped within 5 s after the module."""
-    from server.testing import Service
+    from server.testing import running_service
 
-    s = Service()
-    try:
-        s.wait_online()
+    with running_service() as s:
         yield s
-    finally:
-        took = s.stop()
-        assert took < 5.0, f"launcher took {took:.1f} s to stop:\n{s.logs()}"
 
 
 @pytest.fixture(scope="module")

@@ -14,7 +14,7 @@ import pytest
 import websockets
 import zenoh
 
-from server.testing import REPO, Service, events_since, free_port, last_event_seq
+from server.testing import REPO, Service, events_since, free_port, last_event_seq, running_service
 from twin.bus import Topics, zenoh_config
 from twin.contract import STATE_SCHEMA_VERSION
 
@@ -23,13 +23,8 @@ from twin.contract import STATE_SCHEMA_VERSION
 def service(request):
     """Every test on the module's service runs against both plants: in the twin's process, and in its
     own behind the robot-level messages (--plant process, docs/ROBOT_INTERFACE.md)."""
-    s = Service(extra=[] if request.param == "inprocess" else ["--plant", request.param])
-    try:
-        s.wait_online()
+    with running_service([] if request.param == "inprocess" else ["--plant", request.param]) as s:
         yield s
-    finally:
-        took = s.stop()
-        assert took < 5.0, f"launcher took {took:.1f} s to stop:\n{s.logs()}"
 
 
 def _wait(pred, timeout_s: float, step_s: float = 0.05):

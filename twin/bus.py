@@ -63,6 +63,21 @@ class Topics:
         return f"{self.prefix}/accepted"
 
     @property
+    def robot_commands(self) -> str:
+        """Controller -> robot: actuator commands (twin/plant.py, docs/ROBOT_INTERFACE.md)."""
+        return f"{self.prefix}/robot/commands"
+
+    @property
+    def robot_sensors(self) -> str:
+        """Robot -> controller: sensors, one message per commands message in lock-step."""
+        return f"{self.prefix}/robot/sensors"
+
+    @property
+    def sim_plant(self) -> str:
+        """Queryable of a simulated plant only: reset, the virtual rider, pushes, truth."""
+        return f"{self.prefix}/sim/plant"
+
+    @property
     def cmd_any(self) -> str:
         return f"{self.prefix}/cmd/**"
 

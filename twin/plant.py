@@ -44,7 +44,7 @@ import zenoh
 from control.controller import Commands, Sensors
 from twin.actuators import ActuatorLimits
 from twin.backend import MujocoBackend, commands_from_dict, commands_to_dict, sensors_from_dict, sensors_to_dict
-from twin.bus import encode, zenoh_config
+from twin.bus import Topics, encode, zenoh_config
 from twin.limits import finite_number
 from twin.model.loader import load_model
 from twin.model.table1 import table1
@@ -53,23 +53,6 @@ from twin.sensors import LIMB_AND_NECK_JOINTS, SensorConfig
 log = logging.getLogger("twin.plant")
 REPLY_TIMEOUT_S = 10.0  # a lock-step reply later than this means the plant is gone
 STEPS_MAX = 10_000  # physics steps one commands message may ask for (10 s)
-
-
-@dataclasses.dataclass(frozen=True)
-class PlantTopics:
-    prefix: str = "koraidon"
-
-    @property
-    def commands(self) -> str:
-        return f"{self.prefix}/robot/commands"
-
-    @property
-    def sensors(self) -> str:
-        return f"{self.prefix}/robot/sensors"
-
-    @property
-    def sim(self) -> str:
-        return f"{self.prefix}/sim/plant"
 
 
 def plant_args_to_json(args: dict) -> str:
@@ -99,13 +82,13 @@ class PlantServer:
     shared/notes/PITFALLS.md); `serve()` handles it on the calling thread, in arrival order.
     """
 
-    def __init__(self, session: zenoh.Session, backend: MujocoBackend, topics: PlantTopics) -> None:
+    def __init__(self, session: zenoh.Session, backend: MujocoBackend, topics: Topics) -> None:
         self.backend, self.topics = backend, topics
         self.closed = threading.Event()
         self._inbox: queue.SimpleQueue = queue.SimpleQueue()
-        self._pub = session.declare_publisher(topics.sensors)
-        self._sub = session.declare_subscriber(topics.commands, lambda s: self._inbox.put(("commands", s.payload.to_bytes())))
-        self._queryable = session.declare_queryable(topics.sim, lambda q: self._inbox.put(("sim", q)))
+        self._pub = session.declare_publisher(topics.robot_sensors)
+        self._sub = session.declare_subscriber(topics.robot_commands, lambda s: self._inbox.put(("commands", s.payload.to_bytes())))
+        self._queryable = session.declare_queryable(topics.sim_plant, lambda q: self._inbox.put(("sim", q)))
 
     def serve(self, keep_going=lambda: True, poll_s: float = 0.25) -> None:
         """Handle messages until "close" or until keep_going() turns false (checked every poll_s)."""
@@ -118,7 +101,7 @@ class PlantServer:
                 self._pub.put(encode(self.handle_commands(item)))
             else:
                 payload = item.payload.to_bytes() if item.payload is not None else b"{}"
-                item.reply(self.topics.sim, encode(self.handle_sim(payload)))
+                item.reply(self.topics.sim_plant, encode(self.handle_sim(payload)))
                 del item  # the query is answered and finished
 
     def handle_commands(self, raw: bytes) -> dict:
@@ -192,7 +175,7 @@ def main(argv: list[str] | None = None) -> int:
     backend = MujocoBackend(**plant_args_from_json(a.args))
     parent = os.getppid()
     session = zenoh.open(zenoh_config(connect=[a.connect]))
-    server = PlantServer(session, backend, PlantTopics(a.prefix))
+    server = PlantServer(session, backend, Topics(a.prefix))
     log.info("plant up (pid %d) on %s under %s/", os.getpid(), a.connect, a.prefix)
     signal.signal(signal.SIGTERM, lambda *_: server.closed.set())
     try:
@@ -237,7 +220,7 @@ class ZenohBackend:
 
     def __init__(self, plant_args: dict, session: zenoh.Session | None = None, endpoint: str | None = None,
                  prefix: str = "koraidon") -> None:
-        self.topics = PlantTopics(prefix)
+        self.topics = Topics(prefix)
         self.rider_present = bool(plant_args.get("rider", True))
         # The robot's description, loaded here as a real robot's would be: for the 3D view and the state.
         self.model = load_model(rider=self.rider_present, rider_mass_kg=plant_args.get("rider_mass_kg", 70.0),
@@ -257,8 +240,8 @@ class ZenohBackend:
             raise ValueError("a shared session needs the endpoint its router listens on")
         self.session, self.endpoint = session, endpoint
         self._replies: queue.Queue = queue.Queue()
-        self._sub = session.declare_subscriber(self.topics.sensors, lambda s: self._replies.put(s.payload.to_bytes()))
-        self._pub = session.declare_publisher(self.topics.commands)
+        self._sub = session.declare_subscriber(self.topics.robot_sensors, lambda s: self._replies.put(s.payload.to_bytes()))
+        self._pub = session.declare_publisher(self.topics.robot_commands)
         self._seq = 0
         self._sample: Sensors | None = None
         self._truth: dict | None = None
@@ -288,13 +271,15 @@ class ZenohBackend:
     def _sim(self, msg: dict, timeout_s: float = REPLY_TIMEOUT_S) -> dict:
         if self.proc.poll() is not None:
             raise PlantGone(f"the plant process exited with {self.proc.returncode}")
-        for reply in self.session.get(self.topics.sim, payload=encode(msg), timeout=timeout_s):
+        for reply in self.session.get(self.topics.sim_plant, payload=encode(msg), timeout=timeout_s):
             if reply.ok is None:
                 continue
             out = json.loads(reply.ok.payload.to_bytes())
             if not out.get("ok"):
                 raise ValueError(f"the plant refused {msg.get('op')!r}: {out.get('error')}")
             return out
+        if self.proc.poll() is not None:  # it died with the query in flight
+            raise PlantGone(f"the plant process exited with {self.proc.returncode} (no answer to {msg.get('op')!r})")
         raise PlantGone(f"no answer from the plant to {msg.get('op')!r}")
 
     # -- the world -----------------------------------------------------------------------
