@@ -45,10 +45,21 @@ def lateral_torque_per_accel(m_lateral_rear_kg: float, r_r_m: float, l_m: float,
 
         tau = m_y,rear R_r (L / L_f) u.
 
-    (Using the whole m instead realises twice the u with this model, and P1y
-    then settles at 0.6 P1yd instead of P1yd; tests/test_twin_balance.py.)
+    Measured against the plant (tests/test_standstill_torque.py): the support
+    under the CoG accelerates at 1.1 u with this torque, at 8.3 u with the
+    literal m h u of the paper (paper_torque_per_accel), whose DCM loop then
+    runs at several times its designed gain.
     """
     return m_lateral_rear_kg * r_r_m * l_m / l_f_m
+
+
+def paper_torque_per_accel(m_kg: float, h_m: float) -> float:
+    """N m per m/s^2 read literally from Eq. (tau_drive): tau_drive = m h u.
+
+    Kept to compare against (tests/test_standstill_torque.py, control/README.md);
+    the controller uses lateral_torque_per_accel, the one the plant supports.
+    """
+    return m_kg * h_m
 
 
 def standstill_drive_torque(u_mps2: float, delta_r_rad: float, torque_per_accel: float) -> float:
