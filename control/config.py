@@ -84,16 +84,33 @@ class GaitConfig:
 class TrajectoryConfig:
     """Toe trajectories (paper Sec. III-B); the paper's figure is missing, these are ours."""
 
-    w_traj_fore_m: float = 0.30  # stride of the forelimbs in stance
-    w_traj_hind_m: float = 0.40  # hindlimbs step longer (paper: w_traj larger for the hind limbs)
-    x_center_fore_m: float = 0.08  # stride centre ahead of the shoulder
+    # Stance strokes (toe travel relative to the limb root). Eq. (theta_CPG) with pi/w_traj = 3.5
+    # advances a cycle per 2 pi / 3.5 = 1.80 m of ground, so a toe that stands still on the
+    # ground needs stroke = stance fraction x 1.80 m; the paper's 50 % stance would need 0.90 m,
+    # beyond these legs (reach at the stance depth with the sole level: fore -0.16..0.48 m, less
+    # in front with the toe-down touchdown pitch at the fore ankle's 1.2 rad limit; hind +-0.34 m).
+    # So the strokes are what the legs reach with margin (tests/test_control_limbs.py; a longer fore
+    # stroke straightens the low-side elbow in a rolled turn and its sole strikes the ground), and
+    # each limb's stance fraction follows from its stroke (trajectory.stance_fraction): 0.23 fore,
+    # 0.32 hind. Hind longer, as the paper's.
+    w_traj_fore_m: float = 0.42
+    w_traj_hind_m: float = 0.58
+    x_center_fore_m: float = 0.12  # stroke centre ahead of the shoulder
     x_center_hind_m: float = 0.0
     swing_height_fore_m: float = 0.10
+    # The swing leaves and meets the stance at this fraction of the stance toe velocity (trajectory.py):
+    # at 0 the limb's momentum jumps at every lift-off and touch-down, which shakes the trunk and hides
+    # the fore-aft perturbation (ride scenario: correlation 0.26); at 0.5 the overshoot past the stroke
+    # and the swing's reversal rock the gallop over a 110 kg rider (measured). 0.3: correlation 0.37-0.41
+    # for 45-110 kg riders, an overshoot of 0.074 x the stroke (3-4 cm).
+    swing_end_speed_fraction: float = 0.3
+    # The limb servos' nominal spec (kp 1500 N m/rad, kv 60 N m s/rad) lags a moving target by
+    # kv/kp = 0.04 s; the toe target is taken this far ahead in phase (controller._limbs).
+    servo_lead_s: float = 0.04
     swing_height_hind_m: float = 0.12
     # Hind swing rises early (heel-first walkers, paper refs toe_traj1/2): the
     # swing time is warped so that the sine's peak comes at this fraction.
     hind_swing_peak_fraction: float = 0.3
-    duty_factor: float = 0.5  # fraction of the cycle in stance
     l_clr_m: float = -0.05  # paper: l_clr = -0.05 m (sole 0.05 m above the ground)
     sole_pitch_touchdown_rad: float = 0.30  # toe-down before contact: toe-first forelimbs
     sole_pitch_liftoff_rad: float = -0.25  # heel-up at lift-off

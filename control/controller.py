@@ -22,7 +22,7 @@ from control.attitude import ComplementaryFilter
 from control.cpg import Cpg
 from control.ik import LevenbergMarquardtIK
 from control.mode import FALLEN, HALF_PI, LOCOMOTION, STANDSTILL, SUPPORT, TRANSITION, ModeMachine
-from control.trajectory import in_stance, toe_target
+from control.trajectory import in_stance, stance_fraction, toe_target
 from control.transition import vectoring
 from control.vef import VirtualExternalForce, v_by_model_dot
 
@@ -140,6 +140,11 @@ class Controller:
         self._fr_active = False
         self.gain_schedule = GainSchedule(Gains.from_config(config))  # live tuning (control/gains.py)
         self._applied_gains: Gains | None = None
+        tc = config.trajectory  # each limb's stance fraction follows from its stroke (trajectory.stance_fraction)
+        self.duty_by_limb = {
+            j: stance_fraction(tc.w_traj_fore_m if j in FORELIMBS else tc.w_traj_hind_m, config.gait.pi_over_w_traj_per_m)
+            for j in LIMBS
+        }
         self.ik = {
             j: LevenbergMarquardtIK(geometry.forelimb if j in FORELIMBS else geometry.hindlimb, track_pitch=j in FORELIMBS)
             for j in LIMBS
@@ -290,7 +295,7 @@ class Controller:
         lim = c.balance.locomotion_steer_max_rad
         self.rear_steer_target_rad = max(-lim, min(lim, self.rear_steer_target_rad + rate * dt_s))
         self.tau_fore_aft_nm = (
-            fore_aft.perturbation_torque(self.cpg.theta_rad, c.fore_aft.accel_amplitude_mps2, g.m_kg, g.r_r_m, c.trajectory.duty_factor)
+            fore_aft.perturbation_torque(self.cpg.theta_rad, c.fore_aft.accel_amplitude_mps2, g.m_kg, g.r_r_m, self.duty_by_limb)
             if c.fore_aft.enabled and self.cpg.gait != "stop"
             else 0.0
         )
@@ -463,7 +468,9 @@ class Controller:
         for j in LIMBS:
             fore = j in FORELIMBS
             depth = clearance.ground_clearance_depth(j, g.l_h_m[j], g.l_w_m, roll, tc.l_clr_m)
-            target = toe_target(self.cpg.theta_rad[j], depth, fore, tc)
+            # The servo lags a moving target (TrajectoryConfig.servo_lead_s): aim where the toe is due then.
+            theta_lead = self.cpg.theta_rad[j] + self.cpg.phase_rate_rps[j] * tc.servo_lead_s
+            target = toe_target(theta_lead, depth, fore, tc, self.duty_by_limb[j])
             # When the limb phases stand still (stop gait converged) the feet come down.
             moving = min(1.0, abs(self.cpg.phase_rate_rps[j]) / 0.5)
             z = -depth + (target.z_m + depth) * moving
@@ -503,7 +510,7 @@ class Controller:
                 j: {
                     "phase_rad": self.cpg.theta_rad[j],
                     "phase_d_rad": self.cpg.theta_d_rad[j],
-                    "stance": bool(in_stance(self.cpg.theta_rad[j], self.config.trajectory.duty_factor)),
+                    "stance": bool(in_stance(self.cpg.theta_rad[j], self.duty_by_limb[j])),
                 }
                 for j in LIMBS
             },

@@ -17,7 +17,7 @@ from control.config import LIMBS
 from control.trajectory import cycle_fraction
 
 
-def stance_acceleration(theta_rad: float, amplitude_mps2: float, duty_factor: float = 0.5) -> float:
+def stance_acceleration(theta_rad: float, amplitude_mps2: float, duty_factor: float) -> float:
     """A limb's acceleration command over its stance (Fig. rocking), m/s^2.
 
     Positive in early stance, negative in late stance (the limb's view), zero in swing.
@@ -28,15 +28,15 @@ def stance_acceleration(theta_rad: float, amplitude_mps2: float, duty_factor: fl
     return amplitude_mps2 * math.sin(2.0 * math.pi * s / duty_factor)
 
 
-def body_acceleration(phases_rad: dict, amplitude_mps2: float, duty_factor: float = 0.5) -> float:
+def body_acceleration(phases_rad: dict, amplitude_mps2: float, duty_by_limb: dict) -> float:
     """Sum over the four limbs, multiplied by -1 (Fig. fore_aft), m/s^2.
 
     The body is the base of the limb links, so it reproduces the opposite of
     the limbs' acceleration.
     """
-    return -sum(stance_acceleration(phases_rad[j], amplitude_mps2, duty_factor) for j in LIMBS)
+    return -sum(stance_acceleration(phases_rad[j], amplitude_mps2, duty_by_limb[j]) for j in LIMBS)
 
 
-def perturbation_torque(phases_rad: dict, amplitude_mps2: float, m_kg: float, r_r_m: float, duty_factor: float = 0.5) -> float:
+def perturbation_torque(phases_rad: dict, amplitude_mps2: float, m_kg: float, r_r_m: float, duty_by_limb: dict) -> float:
     """Drive torque realising the body acceleration: tau = m a R_r, N m (added to the rider's)."""
-    return m_kg * body_acceleration(phases_rad, amplitude_mps2, duty_factor) * r_r_m
+    return m_kg * body_acceleration(phases_rad, amplitude_mps2, duty_by_limb) * r_r_m

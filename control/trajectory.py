@@ -3,7 +3,10 @@
 Coordinates are sagittal, relative to the shoulder (forelimbs) or hip
 (hindlimbs): x forward, z up, metres. A cycle is one limb phase period of
 2 pi; phase 0 is touch-down. Stance covers the first `duty_factor` of the
-cycle: P_a moves backward over the stride w_traj at the ground clearance depth.
+cycle: P_a moves backward over the stroke w_traj at the ground clearance depth.
+The stance fraction follows from the stroke (`stance_fraction`), so that the toe
+moves back at the ground speed and stands still on the ground (ours: the paper
+gives pi/w_traj but not the stance fraction).
 Swing brings it forward on a sine-wave arc; interpolation points warp the
 swing's time (hind: peak early, the higher initial elevation of heel-first
 walkers) and shape the forelimb's sole pitch theta_yd for a toe-first contact.
@@ -33,7 +36,17 @@ def cycle_fraction(theta_rad: float) -> float:
     return (theta_rad % TWO_PI) / TWO_PI
 
 
-def in_stance(theta_rad: float, duty_factor: float = 0.5) -> bool:
+def stance_fraction(stroke_m: float, pi_over_w_traj_per_m: float) -> float:
+    """Fraction of the cycle in stance for a toe that keeps still on the ground.
+
+    Eq. (theta_CPG): the phase advances (pi/w_traj) V_ox, a cycle per 2 pi / (pi/w_traj)
+    metres of ground. A stance of that fraction of the cycle covers stroke_m of ground,
+    which the toe sweeps back relative to the trunk: slip zero.
+    """
+    return stroke_m * pi_over_w_traj_per_m / TWO_PI
+
+
+def in_stance(theta_rad: float, duty_factor: float) -> bool:
     return cycle_fraction(theta_rad) < duty_factor
 
 
@@ -57,27 +70,31 @@ def _hind_time_warp(sigma: float, peak_fraction: float) -> float:
 _FORE_PITCH_SIGMA = (0.0, 0.15, 0.6, 0.85, 1.0)
 
 
-def toe_target(theta_rad: float, depth_m: float, fore: bool, config: TrajectoryConfig) -> ToeTarget:
+def toe_target(theta_rad: float, depth_m: float, fore: bool, config: TrajectoryConfig, duty_factor: float) -> ToeTarget:
     """Desired P_a for a limb at phase theta.
 
     Args:
         theta_rad: the limb's phase theta_j.
         depth_m: distance from the limb root down to the stance line (l_gnd_j), > 0.
         fore: forelimb (position + sole pitch) or hindlimb (position only).
+        duty_factor: the limb's stance fraction (stance_fraction).
     """
     c = config
     w = c.w_traj_fore_m if fore else c.w_traj_hind_m
     xc = c.x_center_fore_m if fore else c.x_center_hind_m
     s = cycle_fraction(theta_rad)
-    beta = c.duty_factor
+    beta = duty_factor
     if s < beta:
         sigma = s / beta
         x = xc + w / 2.0 - w * sigma
         pitch = c.sole_pitch_touchdown_rad * max(0.0, 1.0 - sigma / 0.15) if fore else 0.0
         return ToeTarget(x, -depth_m, pitch, True)
     sigma = (s - beta) / (1.0 - beta)
-    # Forward travel with zero velocity at both ends (a cycloid).
-    x = xc - w / 2.0 + w * (sigma - math.sin(TWO_PI * sigma) / TWO_PI)
+    # Forward travel: a cycloid (zero velocity at both ends) plus a cubic whose end slopes give the
+    # toe swing_end_speed_fraction of its stance velocity at lift-off and touch-down, so that the
+    # limb's momentum does not jump there (ours; the price is a short overshoot past the stroke).
+    m = -c.swing_end_speed_fraction * (1.0 - beta) / beta
+    x = xc - w / 2.0 + w * (sigma - math.sin(TWO_PI * sigma) / TWO_PI + m * sigma * (1.0 - sigma) * (1.0 - 2.0 * sigma))
     if fore:
         height = c.swing_height_fore_m * math.sin(math.pi * sigma)
         pitch_points = (

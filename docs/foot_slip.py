@@ -16,6 +16,7 @@ import mujoco
 import numpy as np
 
 from control.config import LIMBS, GaitConfig, TrajectoryConfig
+from control.trajectory import stance_fraction
 from twin.scenarios.library import SpeedRider
 from twin.twin import Twin
 
@@ -23,7 +24,7 @@ OUT = Path(__file__).resolve().parent / "foot_slip.png"
 TOES = {j: f"{j.lower()}_toe" for j in LIMBS}
 
 
-def measure(v_target: float, seconds: float = 10.0, settle_s: float = 8.0, seed: int = 0) -> dict:
+def measure(v_target: float, seconds: float = 8.0, settle_s: float = 16.0, seed: int = 0) -> dict:
     tw = Twin(seed=seed)
     rider = SpeedRider(tw)
     rider.v_target = v_target
@@ -84,9 +85,10 @@ def main() -> Path:
         ax.legend(fontsize=7, loc="upper right", ncol=2)
         ax.grid(alpha=0.3)
     axes[-1].set_xlabel("t, s")
-    fig.suptitle(f"Stance feet skate: the CPG advances one cycle per {cycle_m:.2f} m (pi/w_traj = 3.5), so a stance of "
-                 f"{tc.duty_factor:.0%} covers {tc.duty_factor * cycle_m:.2f} m; the stride is {tc.w_traj_fore_m} m (fore), "
-                 f"{tc.w_traj_hind_m} m (hind)", fontsize=9)
+    duty = {f: stance_fraction(w, g.pi_over_w_traj_per_m) for f, w in (("fore", tc.w_traj_fore_m), ("hind", tc.w_traj_hind_m))}
+    fig.suptitle(f"Stance toe ground speed. The CPG advances one cycle per {cycle_m:.2f} m (pi/w_traj = 3.5); strokes "
+                 f"{tc.w_traj_fore_m} m fore, {tc.w_traj_hind_m} m hind,\nin stances of {duty['fore']:.0%} and "
+                 f"{duty['hind']:.0%} of the cycle, which cover as much ground", fontsize=9)
     fig.tight_layout()
     fig.savefig(OUT, dpi=110)
     for label, r in runs.items():

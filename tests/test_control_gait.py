@@ -8,10 +8,16 @@ import numpy as np
 import pytest
 
 from control import fore_aft, neck
-from control.config import LIMBS, GaitConfig
+from control.config import FORELIMBS, LIMBS, GaitConfig, TrajectoryConfig
+from control.trajectory import stance_fraction
 from control.cpg import PHASE_OFFSETS_RAD, Cpg, GaitSelector, cpg_phase_rate, desired_phases, gait_for_speed, lag_step
 
 DT = 1.0 / 200.0
+HALF = {j: 0.5 for j in LIMBS}  # a 50 % stance, for the sign tests
+_TC = TrajectoryConfig()
+DUTY = {  # the controller's stance fractions
+    j: stance_fraction(_TC.w_traj_fore_m if j in FORELIMBS else _TC.w_traj_hind_m, GaitConfig().pi_over_w_traj_per_m) for j in LIMBS
+}
 
 
 def _wrap(a):
@@ -135,10 +141,10 @@ def test_neck_pitch_is_minus_g_neck_sin_theta_cpg():
 
 def test_fore_aft_decelerates_early_and_accelerates_late_in_stance():
     one = {"LF": 0.25 * math.pi, "RF": 1.5 * math.pi, "LH": 1.5 * math.pi, "RH": 1.5 * math.pi}
-    assert fore_aft.body_acceleration(one, 0.3) < 0  # LF early stance, others in swing
+    assert fore_aft.body_acceleration(one, 0.3, HALF) < 0  # LF early stance, others in swing
     one["LF"] = 0.75 * math.pi
-    assert fore_aft.body_acceleration(one, 0.3) > 0
-    assert fore_aft.stance_acceleration(1.2 * math.pi, 0.3) == 0.0  # swing
+    assert fore_aft.body_acceleration(one, 0.3, HALF) > 0
+    assert fore_aft.stance_acceleration(1.2 * math.pi, 0.3, 0.5) == 0.0  # swing
 
 
 @pytest.mark.parametrize("v_ox", [1.0, 2.0])
@@ -150,7 +156,7 @@ def test_fore_aft_net_impulse_over_a_gait_cycle_is_zero(v_ox):
     impulse, magnitude = 0.0, 0.0
     for _ in range(int(round(period / dt))):
         cpg.step(v_ox, dt)
-        a = fore_aft.body_acceleration(cpg.theta_rad, 0.25)
+        a = fore_aft.body_acceleration(cpg.theta_rad, 0.25, DUTY)
         impulse += a * dt
         magnitude += abs(a) * dt
     assert magnitude > 0.05
