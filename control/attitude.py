@@ -50,10 +50,20 @@ class ComplementaryFilter:
     p_dot: float = 0.0
     v_oy_prev: float | None = None
     v_oy_dot: float = 0.0
+    # It starts only after the IMU has been still this long (|f| within 2 % of g, |gyro| < 0.05
+    # rad/s): a start while the robot drops onto an outrigger read 0.57 rad from the impact.
+    still_s: float = 0.1
+    _still_for_s: float = 0.0
 
     def reset(self) -> None:
         self.roll_rad, self.p_prev, self.p_dot, self.t_s = None, None, 0.0, 0.0
         self.v_oy_prev, self.v_oy_dot = None, 0.0
+        self._still_for_s = 0.0
+
+    @property
+    def levelled(self) -> bool:
+        """Started and past the boot-time levelling: from here the estimate is to be used."""
+        return self.roll_rad is not None and self.t_s >= self.levelling_s
 
     def step(self, gyro_rps, accel_mps2, v_ox_mps: float, v_ox_dot_mps2: float, dt_s: float,
              v_oy_mps: float = 0.0) -> tuple[float, float]:
@@ -78,8 +88,10 @@ class ComplementaryFilter:
             fz -= -q * v_ox_mps + p * vy - p * p * h
         roll_g, pitch_g = gravity_angles((fx, fy, fz))
         if self.roll_rad is None:
-            # Start from the accelerometer once it reads gravity alone (not in the contacts' first settling).
-            if abs(math.sqrt(fx * fx + fy * fy + fz * fz) - G_MPS2) > 0.05 * G_MPS2:
+            # Start from the accelerometer once it has read gravity alone for still_s.
+            still = abs(math.sqrt(fx * fx + fy * fy + fz * fz) - G_MPS2) < 0.02 * G_MPS2 and max(abs(p), abs(q), abs(r)) < 0.05
+            self._still_for_s = self._still_for_s + dt_s if still else 0.0
+            if self._still_for_s < self.still_s:
                 return 0.0, 0.0
             self.roll_rad, self.pitch_rad = roll_g, pitch_g
             return self.roll_rad, self.pitch_rad

@@ -159,6 +159,8 @@ class BalanceConfig:
     v_limb_max_mps: float = 2.2  # paper: V_ox_limb = 2.2 m/s
     pole_zero_margin: float = 0.8  # speed never above this fraction of L_f omega
     steer_rate_max_rps: float = 6.0
+    # Share of that rate the drive's own push on V_ry may use (locomotion.feasible_forward_accel, ours).
+    drive_steer_rate_share: float = 0.5
     locomotion_steer_max_rad: float = 0.9
     min_rolling_speed_mps: float = 0.15  # |R_r omega_r cos delta_r| floor in the steering law
     wheel_accel_filter_hz: float = 20.0  # low-pass for omega_r dot
@@ -195,6 +197,11 @@ class EnvelopeConfig:
     # The steady rear steer the governor allows: 2/3 of the locomotion law's 0.9 rad clamp,
     # the rest for transients (cos 0.6 = 0.83: the steering law stays well-conditioned).
     rear_steer_ss_max_rad: float = 0.6
+    # The rider's (and the remote's) steer may bring the predicted steady roll to this share of the
+    # budget (0.75 x 0.060 = 0.045 rad). A full-steer step overshoots its steady roll in MuJoCo by
+    # 1.17-1.40x at 1.3-2.0 m/s (the linear model: a few percent), which took the whole budget to
+    # 0.070-0.076 rad, 12 mrad from the outriggers; the share keeps the peak near the budget.
+    steer_budget_share: float = 0.75
     p1yd_rate_max_mps: float = 0.25  # the remote's P1yd: full range (0.065 m) in 0.26 s
     # Feed delta_f into the observer's model (Eq. (V_by_DOB)), so the VEF does not
     # amplify the rider's own steering (False: the paper's footnote read literally).
@@ -258,6 +265,10 @@ class ModeConfig:
     # While delta_r travels, part of the forward torque pushes sideways; cap it so
     # that the balance torque dominates until the locomotion law takes over.
     transition_forward_torque_max_nm: float = 40.0
+    # A start waits until |P1y| and the standstill DCM |P1y + P1y_dot/omega| are below this (ours): full throttle
+    # the instant a hard stop reached standstill, still rolled 0.03 rad, carried that roll into the
+    # start and onto an outrigger. Above a full lean's own offset of P1y (0.011 m).
+    start_dcm_max_m: float = 0.015
     transition_goal_gain_per_s: float = 1.5  # weak pull of delta_r toward the mode's goal angle
     stop_brake_gain_nm_per_mps: float = 120.0
     standstill_steer_tolerance_rad: float = 0.03
@@ -287,9 +298,10 @@ class ControlConfig:
     # "paper": Eq. (u_run) with the VEF and the envelope governor; "front_rear": both steered wheels
     # balance above front_rear.active_above_mps (control/front_rear.py, ours).
     locomotion_law: str = "paper"
-    # Where phi_b and pitch come from: "imu" (the IMU's own attitude output, default) or "estimator"
-    # (our complementary filter of gyro and accelerometer, control/attitude.py); the estimate is
-    # computed and published either way.
+    # Where phi_b and pitch come from: "imu" (default: the IMU's own attitude output, MuJoCo's
+    # orientation plus noise and bias) or "estimator" (our complementary filter of the gyro and the
+    # accelerometer, control/attitude.py); the estimate is published either way. Not yet the default:
+    # on the cant a start on the estimate turned the robot round (twin/README.md).
     attitude_source: str = "imu"
     attitude_filter_s: float = 1.0
     vef_enabled: bool = True

@@ -127,6 +127,7 @@ class Controller:
             min_speed_mps=config.mode.locomotion_on_speed_mps,
             p1yd_rate_max_mps=e.p1yd_rate_max_mps,
             rear_steer_ss_max_rad=e.rear_steer_ss_max_rad,
+            steer_budget_share=e.steer_budget_share,
         )
         if config.attitude_source not in ("imu", "estimator"):
             raise ValueError(f"attitude_source must be 'imu' or 'estimator', got {config.attitude_source!r}")
@@ -220,7 +221,9 @@ class Controller:
         if gains_now is not self._applied_gains:
             self._apply_gains(gains_now)
         att = self._attitude(s, dt_s)
-        e = estimate(s, self.geometry, att if self.config.attitude_source == "estimator" else None)
+        # The estimate once it has levelled; until then (the first second after a reset) the IMU's own output.
+        use_estimate = self.config.attitude_source == "estimator" and self.attitude.levelled
+        e = estimate(s, self.geometry, att if use_estimate else None)
         self._filter_wheel_accel(e.omega_r_rps, dt_s)
         d = inputs.arbitrate(s.grip_pull, s.grip_steer, remote, self.rider_present, e.v_ox_mps,
                              self.config.drive, self.config.mode.throttle_start)
@@ -243,8 +246,10 @@ class Controller:
         """The mode machine (control/mode.py), and what a mode change resets."""
         prev_mode = self.mode
         fallen = self.modes.has_fallen(e.roll_rad, e.roll_rate_rps, self.geometry.omega_rps)
+        lim = self.config.mode.start_dcm_max_m
+        balanced = abs(e.p1y_m) < lim and abs(e.p1y_m + e.p1y_dot_mps / self.geometry.omega_rps) < lim
         mode = self.modes.update(d.wants_motion, e.v_ox_mps, e.delta_r_rad, support_requested,
-                                 feet_down=self.support_blend > 0.02, fallen=fallen)
+                                 feet_down=self.support_blend > 0.02, fallen=fallen, balanced=balanced)
         if mode == FALLEN:
             return mode
         if mode not in (STANDSTILL, SUPPORT):
@@ -281,7 +286,12 @@ class Controller:
         u = locomotion.running_input(gains, p1y, p1yd, v_by, v_byd, v_ry)
         self._rear_steer_and_fore_aft(u, e, dt_s)
         v_limit = env.speed_limit_mps(self.v_limit_mps, v_ox) if c.envelope.enabled else self.v_limit_mps
-        tau = inputs.speed_limited(d.tau_demand_nm + self.tau_fore_aft_nm, v_ox, v_limit, c.drive)
+        # The rear steer's rate limit bounds the drive (feasibility): the rider's demand gets the rest.
+        a_max = locomotion.feasible_forward_accel(v_ox, e.delta_r_rad, c.balance.steer_rate_max_rps,
+                                                  c.balance.drive_steer_rate_share, c.balance.min_rolling_speed_mps)
+        tau_max = g.m_forward_kg * g.r_r_m * a_max
+        demand = max(-tau_max, min(tau_max, d.tau_demand_nm))
+        tau = inputs.speed_limited(demand + self.tau_fore_aft_nm, v_ox, v_limit, c.drive)
         return LawOutput(u, v_byd, delta_f, p1yd, tau)
 
     def _rear_steer_and_fore_aft(self, u_mps2: float, e: Estimate, dt_s: float) -> None:

@@ -201,7 +201,7 @@ class Envelope:
     def __init__(self, omega_rps: float, l_m: float, l_f_m: float, l_eq_m: float, lambda1: float, lambda2: float,
                  roll_budget_rad: float, front_steer_max_rad: float, delta_f_rate_max_rps: float,
                  disturbance_filter_s: float, min_speed_mps: float, p1yd_rate_max_mps: float,
-                 rear_steer_ss_max_rad: float) -> None:
+                 rear_steer_ss_max_rad: float, steer_budget_share: float = 1.0) -> None:
         self.omega, self.l, self.l_f, self.l_eq = omega_rps, l_m, l_f_m, l_eq_m
         self.lambda1, self.lambda2 = lambda1, lambda2
         self.roll_budget_rad = roll_budget_rad
@@ -214,6 +214,7 @@ class Envelope:
         self.min_speed_mps = min_speed_mps
         self.p1yd_rate_max_mps = p1yd_rate_max_mps
         self.rear_steer_ss_max_rad = rear_steer_ss_max_rad
+        self.steer_budget_share = steer_budget_share  # EnvelopeConfig.steer_budget_share
         self.reset()
 
     def reset(self) -> None:
@@ -272,7 +273,7 @@ class Envelope:
         h_f = steady_state(self.omega, v, self.l, self.l_f, self.lambda1, self.lambda2, delta_f_rad=1.0).p1y_m
         if abs(h_f) < 1e-12:
             return self.front_steer_max_rad
-        return min(self.front_steer_max_rad, self.p1y_limit_m / abs(h_f))
+        return min(self.front_steer_max_rad, self.steer_budget_share * self.p1y_limit_m / abs(h_f))
 
     def step_standstill(self, p1yd_m: float, dt_s: float) -> tuple[float, float]:
         """Outside locomotion: delta_f back to 0 (standstill balance assumes it, paper before
@@ -341,7 +342,8 @@ class Envelope:
         # The front steer: full steer asks for what the budget leaves in its direction (at most the
         # wheel's range), so it turns as tightly as the budget allows; never reversed; rate limited.
         rng = self.front_steer_max_rad
-        lo, hi = allowed(rest, h_f, limits)
+        steer_limits = np.array([self.steer_budget_share * limits[0], limits[1]])  # the rest: transient room
+        lo, hi = allowed(rest, h_f, steer_limits)
         lo, hi = min(lo, 0.0), max(hi, 0.0)
         steer = clip(steer_norm, -1.0, 1.0)
         allowance = min(rng, hi if steer >= 0 else -lo)

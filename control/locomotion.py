@@ -60,6 +60,24 @@ def running_input(gains: RunningGains, p1y_m: float, p1yd_m: float, v_by_mps: fl
     return gains.k_p * (p1y_m - p1yd_m) + gains.k_v * (v_by_mps - v_byd_mps) + gains.k_ry * v_ry_mps
 
 
+def feasible_forward_accel(v_ox_mps: float, delta_r_rad: float, rate_limit_rps: float, share: float,
+                           min_rolling_speed_mps: float) -> float:
+    """|a_x| the drive may ask for while the steering-rate law keeps V_ry, m/s^2 (ours).
+
+    In the equation after V_ry_dot, R_r omega_r_dot sin(delta_r) is the part of V_ry_dot the
+    drive makes; the steer cancels it at a rate (R_r omega_r_dot sin delta_r)/(R_r omega_r cos delta_r).
+    Allowing it `share` of the steering motor's rate limit gives
+    a_x <= share x rate_limit x V cot|delta_r|: no limit with the wheel near straight, a gentle
+    one just after a start with the rear wheel still turned (full throttle there had the drive's
+    sideways push saturate the steer and roll the robot onto an outrigger).
+    """
+    s = abs(math.sin(delta_r_rad))
+    if s < 1e-9:
+        return math.inf
+    rolling = max(abs(v_ox_mps) * abs(math.cos(delta_r_rad)), min_rolling_speed_mps)
+    return share * rate_limit_rps * rolling / s
+
+
 def steering_rate(
     u_mps2: float,
     r_r_m: float,

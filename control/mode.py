@@ -62,11 +62,12 @@ class ModeMachine:
 
     def update(
         self, wants_motion: bool, v_ox_mps: float, delta_r_rad: float, support_requested: bool = False, feet_down: bool = False,
-        fallen: bool = False,
+        fallen: bool = False, balanced: bool = True,
     ) -> str:
         """Advance the machine. `feet_down`: the limbs are still (partly) on the ground after the
         support posture; no start until they are up, or the wheel would drive against their grip.
-        `fallen`: has_fallen() of this tick; the fallen mode is left only by a reset."""
+        `fallen`: has_fallen() of this tick; the fallen mode is left only by a reset.
+        `balanced`: the standstill DCM is near rest (ModeConfig.start_dcm_max_m); a start waits for it."""
         c = self.config
         m = self.mode
         if m == FALLEN or fallen:
@@ -74,7 +75,7 @@ class ModeMachine:
         elif m == STANDSTILL:
             if support_requested:
                 m = SUPPORT
-            elif wants_motion and not feet_down:
+            elif wants_motion and not feet_down and balanced:
                 m, self.direction = TRANSITION, "start"
         elif m == SUPPORT:
             if not support_requested:

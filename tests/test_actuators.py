@@ -55,12 +55,12 @@ def test_with_limits_the_plant_never_gets_more_drive_torque_than_its_curve_allow
     assert tw.state()["v_ox_mps"] > 1.0
 
 
-def test_limits_off_by_default_and_the_same_run_in_both_plants_with_them_on():
+def test_limits_on_by_default_off_on_request_and_the_same_run_in_both_plants():
     import json
 
-    assert Twin().backend.limited is None
-    c = ActuatorLimits()
-    here, there = Twin(seed=3, actuator_limits=c), Twin(seed=3, actuator_limits=c, plant="process")
+    assert Twin().backend.limited.limits == ActuatorLimits()
+    assert Twin(actuator_limits=None).backend.limited is None
+    here, there = Twin(seed=3), Twin(seed=3, plant="process")
     try:
         for tw in (here, there):
             tw.set_rider(throttle=0.7, steer=0.3)

@@ -168,3 +168,15 @@ def test_standstill_support_feedback_keeps_the_dcm_pole_and_stabilises_the_suppo
     assert ev.real.max() < -0.7
     assert np.min(np.abs(ev - b.standstill_dcm_pole)) < 1e-6
     assert min(-e.real / abs(e) for e in ev) > 0.7  # well damped
+
+
+def test_the_drive_may_ask_only_what_the_rear_steer_rate_can_cancel():
+    """Issue 12, item 3: the steering motor's rate limit bounds the locomotion law's drive."""
+    rate, share, floor = 6.0, 0.5, 0.15
+    assert locomotion.feasible_forward_accel(1.0, 0.0, rate, share, floor) == math.inf  # straight: no limit
+    a = locomotion.feasible_forward_accel(0.5, 0.9, rate, share, floor)
+    # The drive's push on V_ry, R omega_dot sin(delta_r), then takes exactly `share` of the rate limit.
+    r_r, omega = 0.15, 0.5 / 0.15
+    used = (r_r * (a / r_r) * math.sin(0.9)) / (r_r * omega * math.cos(0.9))
+    assert used == pytest.approx(share * rate)
+    assert locomotion.feasible_forward_accel(0.5, 0.3, rate, share, floor) > 3 * a  # nearly straight: far more

@@ -54,17 +54,19 @@ def envelope():
     e = ControlConfig().envelope
     return Envelope(G.omega_rps, G.l_m, G.l_f_m, G.l_eq_m, B.lambda1, B.lambda2, e.roll_budget_fraction * G.outrigger_rad,
                     ControlConfig().drive.front_steer_max_rad, e.delta_f_rate_max_rps, e.disturbance_filter_s,
-                    ControlConfig().mode.locomotion_on_speed_mps, e.p1yd_rate_max_mps, e.rear_steer_ss_max_rad)
+                    ControlConfig().mode.locomotion_on_speed_mps, e.p1yd_rate_max_mps, e.rear_steer_ss_max_rad,
+                    e.steer_budget_share)
 
 
 @pytest.mark.parametrize("v", (1.5, 1.8, 2.0))
-def test_full_steer_is_allowed_exactly_the_roll_budget_at_speed(v):
+def test_full_steer_is_allowed_exactly_its_share_of_the_roll_budget_at_speed(v):
     env = envelope()
     for _ in range(2000):  # rate-limited: let delta_f settle
         df, _, _ = env.step(v, 1.0, 0.0, 0.0, 0.0, 0.002)
     ss = steady_state(G.omega_rps, v, G.l_m, G.l_f_m, B.lambda1, B.lambda2, delta_f_rad=df)
     roll = -np.arcsin(ss.p1y_m / G.l_eq_m)
-    assert abs(roll) == pytest.approx(env.roll_budget_rad, rel=1e-3)
+    assert abs(roll) == pytest.approx(env.steer_budget_share * env.roll_budget_rad, rel=1e-3)
+    assert env.steer_budget_share < 1.0  # the rest is the transient's room
     assert env.status.limiting and "steer" in env.status.limited
     assert env.status.steer_limit_rad == pytest.approx(abs(df), rel=1e-6)
 
@@ -111,9 +113,9 @@ def test_predicted_steady_turn_matches_the_simulated_one_within_the_roll_budget(
     (r_sim, roll_sim), (r_pred, roll_pred) = np.mean(sim, axis=0), np.mean(pred, axis=0)
     assert r_sim == pytest.approx(r_pred, rel=PREDICTION_TOLERANCE)
     assert roll_sim == pytest.approx(roll_pred, rel=PREDICTION_TOLERANCE)
-    budget = s["envelope"]["roll_budget_rad"]
+    budget = s["envelope"]["roll_budget_rad"] * ControlConfig().envelope.steer_budget_share  # the steer's share
     assert abs(roll_sim) <= budget * (1 + PREDICTION_TOLERANCE)
-    assert abs(roll_sim) >= 0.8 * budget  # and it turns as tightly as the budget allows
+    assert abs(roll_sim) >= 0.8 * budget  # and it turns as tightly as its share allows
     assert s["envelope"]["limiting"] and "steer" in s["envelope"]["limited"]
     assert s["outrigger_events"] == 0 and peak < 0.088
 

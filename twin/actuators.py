@@ -14,9 +14,8 @@ controller is not told; its own rate limits are in control/config.py):
   velocity loop): the joint target follows the command with time constant 1 / (2 pi f_c).
 
 Every number, with its reason, is in twin/model/README.md ("Actuator limits").
-Off by default: the published campaign and scenario figures were measured without them, and
-any change of the plant moves the chaotic single rides (docs/ROBUSTNESS.md). With them on, the
-scenarios and a campaign sample are reported in twin/model/README.md.
+On by default (`Twin`, the service, the campaign); `Twin(actuator_limits=None)` and
+`twin-campaign run --no-actuator-limits` give MuJoCo's ideal motors for comparison.
 """
 
 from __future__ import annotations

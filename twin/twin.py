@@ -82,7 +82,8 @@ class Twin:
             70 kg, whatever the plant's). The controller's parameters come from the nominal model.
         cog_height_offset_m: plant variation, the CoG moved up (+) or down; the controller is not told.
         inertia_scale: plant variation, every body's central inertia times this (twin/model/loader.py).
-        actuator_limits: motor limits in the plant (twin/actuators.py); None (default): MuJoCo's own only.
+        actuator_limits: motor limits in the plant (twin/actuators.py; default: their datasheet numbers);
+            None: MuJoCo's own only (ideal motors).
         sensors: noise / bias / latency of the sensor layer.
         control: controller configuration (its vef flag is overridden by `vef`).
         plant: "inprocess" (MuJoCo here, the default) or "process": the plant in its own process,
@@ -101,7 +102,7 @@ class Twin:
         cog_height_offset_m: float = 0.0,
         inertia_scale: float = 1.0,
         terrain_angle_rad: float | None = None,
-        actuator_limits: ActuatorLimits | None = None,
+        actuator_limits: ActuatorLimits | None = ActuatorLimits(),
         sensors: SensorConfig | None = None,
         control: ControlConfig | None = None,
         plant: str = "inprocess",

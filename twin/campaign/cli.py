@@ -43,7 +43,8 @@ def main(argv=None) -> int:
     run.add_argument("--quiet", action="store_true", help="no progress bar")
     run.add_argument("--law", default="paper", choices=["paper", "front_rear"],
                      help="the locomotion law: the paper's (default) or both steered wheels (control/front_rear.py)")
-    run.add_argument("--actuator-limits", action="store_true", help="motor limits in the plant (twin/actuators.py)")
+    run.add_argument("--actuator-limits", action=argparse.BooleanOptionalAction, default=True,
+                     help="motor limits in the plant (twin/actuators.py; default on; --no-actuator-limits: ideal motors)")
     rep = sub.add_parser("replay", help="re-simulate an input trace exactly and print its final state")
     rep.add_argument("trace")
     rep.add_argument("--fields", default="t,mode,roll_rad,v_ox_mps,delta_r_rad,outrigger_events",

@@ -15,7 +15,7 @@ from twin.sensors import SensorConfig
 FALL_ROLL_RAD = ModeConfig().fallen_roll_rad  # a ride that rolls this far (truth) has fallen
 
 
-def vary_plant(profile_name: str, rider: bool, seed: int, law: str = "paper", actuator_limits: bool = False) -> Plant:
+def vary_plant(profile_name: str, rider: bool, seed: int, law: str = "paper", actuator_limits: bool = True) -> Plant:
     """The plant variations the controller is not told about (issue 15): rider mass 45-110 kg,
     CoG height +-5 cm, IMU bias, sensor noise x1 to x2."""
     r = np.random.default_rng([seed, 7])
@@ -45,7 +45,7 @@ def ride_seed(profile_name: str, index: int, base_seed: int = 0) -> int:
 
 
 def run_ride(profile_name: str, seed: int, seconds: float, vary: bool = True, keep_trace: str = "fail",
-             law: str = "paper", actuator_limits: bool = False) -> dict:
+             law: str = "paper", actuator_limits: bool = True) -> dict:
     """Ride for `seconds` (or until the robot falls). Returns the ride's record (JSON types).
 
     keep_trace: "fail" (only a failing ride carries its trace), "always" or "never".

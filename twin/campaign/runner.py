@@ -105,7 +105,7 @@ def summarize(records: list, profiles: list) -> dict:
 def run_campaign(profiles, rides: int = 200, seconds: float = 60.0, workers: int | None = None,
                  out: str | os.PathLike = "campaign", seed: int = 0, vary: bool = True,
                  ray_address: str | None = None, progress: bool = True, report: bool = True, law: str = "paper",
-                 actuator_limits: bool = False) -> dict:
+                 actuator_limits: bool = True) -> dict:
     """Run `rides` rides of `seconds` per profile; write summary.json, rides.jsonl, report.png, failing/.
 
     Returns the summary (the contents of summary.json).

@@ -44,7 +44,7 @@ class Plant:
     sensors: dict = dataclasses.field(default_factory=lambda: dataclasses.asdict(SensorConfig()))
     vef: bool = True
     law: str = "paper"  # the controller's locomotion law (control/config.py LOCOMOTION_LAWS)
-    actuator_limits: bool = False  # the motor limits of twin/actuators.py (defaults) in the plant
+    actuator_limits: bool = True  # the motor limits of twin/actuators.py (defaults) in the plant
 
     def build(self) -> Twin:
         return Twin(rider=self.rider, vef=self.vef, terrain=self.terrain, seed=self.seed,
