@@ -52,7 +52,7 @@ def _full_steer_errors(v: float):
 def test_at_1_5_mps_with_full_steer_the_estimate_stays_within_10_mrad_where_a_naive_tilt_does_not():
     ours, naive, yaw = _full_steer_errors(1.5)
     assert yaw > 0.3  # a real turn
-    assert ours < 0.01, ours  # measured 0.0024 rad
+    assert ours < 0.01, ours  # measured 0.0016 rad (naive: 0.047)
     assert naive > 3 * ours  # the centripetal acceleration fools the uncompensated accelerometer
 
 

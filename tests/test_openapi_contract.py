@@ -8,6 +8,7 @@ import math
 import shutil
 import subprocess
 import sys
+import time
 from pathlib import Path
 
 FUZZ_SECONDS = 60
@@ -43,7 +44,13 @@ def test_schemathesis_with_all_checks_finds_nothing(service, tmp_path):
     tail = r.stdout[-4000:]
     assert r.returncode == 0, tail
     assert " passed" in tail and "failed" not in tail.split("SUMMARY")[-1].lower(), tail
-    s = service.state()  # the fuzzer pushed, drove and paused it; the simulation is alive
-    assert s["t"] >= t_before and math.isfinite(s["roll_rad"])
+    # The fuzzer pushed, drove, paused and reset it (t may start again from 0): the simulation is alive.
+    s = service.state()
+    assert t_before >= 0.0 and math.isfinite(s["t"]) and math.isfinite(s["roll_rad"])
     service.client.post("/api/sim/resume", json={})
+    t_resumed = service.state()["t"]
+    deadline = time.monotonic() + 5.0
+    while service.state()["t"] <= t_resumed and time.monotonic() < deadline:
+        time.sleep(0.05)
+    assert service.state()["t"] > t_resumed  # it runs on after the fuzzing
     service.client.post("/api/sim/reset", json={"rider": True})
