@@ -18,6 +18,17 @@ OUT = Path(__file__).resolve().parent / "dashboard.png"
 OUT_TIMELINE = Path(__file__).resolve().parent / "timeline.png"
 
 
+def _dismiss_webgl_notice(page) -> None:
+    """Close viser's "Software WebGL rendering detected" notice (headless chromium has no GPU), as a
+    visitor would with its close button, so that it does not cover the 3D view in the picture."""
+    for frame in page.frames:
+        for button in frame.locator("[class*=Notification] button").all():
+            try:
+                button.click(timeout=2000)
+            except Exception:  # noqa: BLE001 - a notice that went away by itself
+                pass
+
+
 def main() -> Path:
     s = Service(viewer=True)
     try:
@@ -28,6 +39,7 @@ def main() -> Path:
             page.goto(s.base + "/")
             page.wait_for_selector("#online.on", timeout=30000)
             time.sleep(4.0)  # the embedded view builds its scene
+            _dismiss_webgl_notice(page)
             box = page.locator("[data-testid=joystick]").bounding_box()
             x, y = box["x"] + box["width"] / 2, box["y"] + box["height"] / 2
             page.mouse.move(x, y)
