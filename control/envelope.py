@@ -37,9 +37,10 @@ The design, from that analysis:
    (at a crawl the rear wheel cannot steer the turn a lean asks for). In order: the remote's
    P1yd, then V_byd (the VEF saturates, and may counteract a lean whose own
    effect exceeds the budget), then delta_f (the rider's steer is clipped to
-   what is left, never reversed). Full steer therefore turns exactly as
-   tightly as the budget allows at every speed, and weight shift keeps
-   priority: it is the main way to turn at speed, as in the paper.
+   what is left of steer_budget_share x the budget, never reversed). Full steer
+   therefore turns exactly as tightly as that share allows at every speed (the
+   rest is room for its transient, which MuJoCo shows 1.2-1.4x the steady roll),
+   and weight shift keeps priority: it is the main way to turn at speed, as in the paper.
 3. delta_f is rate limited, so the rate term above stays small.
 """
 
