@@ -284,19 +284,15 @@ class Controller:
         if v_byd_vef is not None:
             self.vef.v_byd_mps = v_byd = v_byd_vef  # the VEF saturates (no wind-up)
         u = locomotion.running_input(gains, p1y, p1yd, v_by, v_byd, v_ry)
-        self._rear_steer_and_fore_aft(u, e, dt_s)
+        demand = self._rear_steer_and_fore_aft(u, e, d.tau_demand_nm, dt_s)
         v_limit = env.speed_limit_mps(self.v_limit_mps, v_ox) if c.envelope.enabled else self.v_limit_mps
-        # The rear steer's rate limit bounds the drive (feasibility): the rider's demand gets the rest.
-        a_max = locomotion.feasible_forward_accel(v_ox, e.delta_r_rad, c.balance.steer_rate_max_rps,
-                                                  c.balance.drive_steer_rate_share, c.balance.min_rolling_speed_mps)
-        tau_max = g.m_forward_kg * g.r_r_m * a_max
-        demand = max(-tau_max, min(tau_max, d.tau_demand_nm))
         tau = inputs.speed_limited(demand + self.tau_fore_aft_nm, v_ox, v_limit, c.drive)
         return LawOutput(u, v_byd, delta_f, p1yd, tau)
 
-    def _rear_steer_and_fore_aft(self, u_mps2: float, e: Estimate, dt_s: float) -> None:
+    def _rear_steer_and_fore_aft(self, u_mps2: float, e: Estimate, tau_demand_nm: float, dt_s: float) -> float:
         """Both locomotion laws: V_ry_dot = u to the rear steer by the steering-rate equation (after
-        Eq. (u_run)), clamped; and the fore-aft perturbation torque of Sec. III-D while the legs move."""
+        Eq. (u_run)), clamped; the fore-aft perturbation torque of Sec. III-D while the legs move.
+        Returns the rider's drive demand within what the rear steer's rate can cancel (feasibility)."""
         g, c = self.geometry, self.config
         rate = locomotion.steering_rate(
             u_mps2, g.r_r_m, e.omega_r_rps, self.wheel_accel_rps2, e.delta_r_rad,
@@ -309,6 +305,10 @@ class Controller:
             if c.fore_aft.enabled and self.cpg.gait != "stop"
             else 0.0
         )
+        a_max = locomotion.feasible_forward_accel(e.v_ox_mps, e.delta_r_rad, c.balance.steer_rate_max_rps,
+                                                  c.balance.drive_steer_rate_share, c.balance.min_rolling_speed_mps)
+        tau_max = g.m_forward_kg * g.r_r_m * a_max
+        return max(-tau_max, min(tau_max, tau_demand_nm))
 
     def _front_rear_active(self, e: Estimate) -> bool:
         """The front-and-rear law's speed range, with hysteresis; a bumpless hand-over either way."""
@@ -345,7 +345,7 @@ class Controller:
         df_target = max(-lim_f, min(lim_f, g.l_m * a_turn / max(v_ox, cf.active_above_mps) ** 2))
         u = fr.step(max(v_ox, 0.0), e.p1y_m, self._p1y_target_m, e.v_by_mps, e.v_ry_mps, dt_s, df_target)
         env.delta_f_rad, env.delta_f_rate_rps = fr.delta_f_rad, fr.delta_f_rate_rps
-        self._rear_steer_and_fore_aft(u, e, dt_s)
+        demand = self._rear_steer_and_fore_aft(u, e, d.tau_demand_nm, dt_s)
         wanted = front_rear.lean_target(d.steer, p1yd_req, env.p1y_limit_m, env.d_slow_mps2, g.omega_rps, lean_max)
         limited = ("steer",) if abs(wanted - target) > 1e-4 and abs(d.steer) > 1e-3 else ()
         env.status = EnvelopeStatus(
@@ -355,7 +355,6 @@ class Controller:
             predicted_roll_rad=-math.asin(max(-1.0, min(1.0, self._p1y_target_m / g.l_eq_m))),
             predicted_yaw_rate_rps=(g.omega_rps**2 * self._p1y_target_m + env.d_slow_mps2) / max(v_ox, 0.3),
         )
-        demand = d.tau_demand_nm
         if demand < 0.0:  # stand up, then brake
             demand *= front_rear.brake_share(cf, e.roll_rad)
         tau = inputs.speed_limited(demand + self.tau_fore_aft_nm, v_ox, self.v_limit_mps, c.drive)
@@ -441,8 +440,8 @@ class Controller:
         if s.imu_accel_mps2 is None:
             return None
         g = self.geometry
-        v_ox = g.r_r_m * s.rear_wheel_rps * math.cos(s.rear_steer_rad)
-        v_ox_dot = g.r_r_m * self.wheel_accel_rps2 * math.cos(s.rear_steer_rad)
+        v_ox = locomotion.v_ox(g.r_r_m, s.rear_wheel_rps, s.rear_steer_rad)
+        v_ox_dot = locomotion.v_ox(g.r_r_m, self.wheel_accel_rps2, s.rear_steer_rad)
         v_ry = locomotion.v_ry(g.r_r_m, s.rear_wheel_rps, s.rear_steer_rad)
         v_oy = (g.l_f_m / g.l_m) * v_ry + ((g.l_m - g.l_f_m) / g.l_m) * v_ox * s.front_steer_rad
         roll, pitch = self.attitude.step(s.imu_gyro_rps, s.imu_accel_mps2, v_ox, v_ox_dot, dt_s, v_oy)

@@ -7,7 +7,6 @@ V_by (Eq. (V_by)). Pure: no state, no simulator.
 
 from __future__ import annotations
 
-import math
 from typing import NamedTuple
 
 from control import locomotion, standstill
@@ -40,7 +39,7 @@ def estimate(s, geometry, attitude: tuple[float, float] | None = None) -> Estima
     roll_rate, yaw_rate = euler_rates(roll, pitch, s.imu_gyro_rps)
     p1y, p1y_dot = standstill.p1y_from_roll(roll, roll_rate, g.l_eq_m)
     delta_r, omega_r = s.rear_steer_rad, s.rear_wheel_rps
-    v_ox = g.r_r_m * omega_r * math.cos(delta_r)
+    v_ox = locomotion.v_ox(g.r_r_m, omega_r, delta_r)
     v_ry = locomotion.v_ry(g.r_r_m, omega_r, delta_r)
     v_by = locomotion.v_by(p1y_dot, v_ry, g.l_m, g.l_f_m)
     return Estimate(roll, pitch, roll_rate, yaw_rate, p1y, p1y_dot, delta_r, omega_r, v_ox, v_ry, v_by)

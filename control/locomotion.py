@@ -24,6 +24,11 @@ def running_state_matrices(omega_rps: float, v_ox_mps: float, l_m: float, l_f_m:
     return a, np.array([[0.0], [0.0], [1.0]])
 
 
+def v_ox(r_r_m: float, omega_r_rps: float, delta_r_rad: float) -> float:
+    """V_ox = R_r omega_r cos(delta_r), m/s: the forward speed from the rear wheel (with Eq. (V_ry))."""
+    return r_r_m * omega_r_rps * math.cos(delta_r_rad)
+
+
 def v_ry(r_r_m: float, omega_r_rps: float, delta_r_rad: float) -> float:
     """V_ry = R_r omega_r sin(delta_r), m/s. Paper Eq. (V_ry)."""
     return r_r_m * omega_r_rps * math.sin(delta_r_rad)

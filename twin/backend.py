@@ -154,7 +154,7 @@ class MujocoBackend:
         self._pushed = False
         self._last_targets = None
         self._sample: Sensors | None = None
-        if getattr(self, "limited", None) is not None:
+        if self.limited is not None:
             self.limited.reset()
         self.outrigger_events = 0
         self.outrigger_contact = False
