@@ -162,6 +162,13 @@ class BalanceConfig:
     # Share of that rate the drive's own push on V_ry may use (locomotion.feasible_forward_accel, ours).
     drive_steer_rate_share: float = 0.5
     locomotion_steer_max_rad: float = 0.9
+    # Ours (locomotion.clamp_drive_torque): with the rear steer at that clamp and the law asking for
+    # more, the drive delivers Eq. (u_run)'s V_ry_dot instead of the rider's torque, fully below the
+    # first speed and fading out by the second (a start handed over at 0.4 m/s with the wheel still
+    # at 0.7-0.9 rad held the clamp for 1-2 s and rolled onto an outrigger; ROBUSTNESS.md).
+    clamp_drive_vectoring: bool = True
+    clamp_drive_full_below_mps: float = 0.4
+    clamp_drive_none_above_mps: float = 0.6
     min_rolling_speed_mps: float = 0.15  # |R_r omega_r cos delta_r| floor in the steering law
     wheel_accel_filter_hz: float = 20.0  # low-pass for omega_r dot
 

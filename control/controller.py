@@ -164,6 +164,7 @@ class Controller:
         self.rear_steer_target_rad = self.modes.standstill_sign * HALF_PI
         self.prev_wheel_rps: float | None = None
         self.wheel_accel_rps2 = 0.0
+        self.clamp_drive_weight, self.clamp_drive_nm = 0.0, 0.0
         self._alpha_dt, self._alpha = None, 0.0
         self.limb_clock_s = 0.0
         self.limb_elapsed_s = 0.0
@@ -287,7 +288,7 @@ class Controller:
         demand = self._rear_steer_and_fore_aft(u, e, d.tau_demand_nm, dt_s)
         v_limit = env.speed_limit_mps(self.v_limit_mps, v_ox) if c.envelope.enabled else self.v_limit_mps
         tau = inputs.speed_limited(demand + self.tau_fore_aft_nm, v_ox, v_limit, c.drive)
-        return LawOutput(u, v_byd, delta_f, p1yd, tau)
+        return LawOutput(u, v_byd, delta_f, p1yd, self._with_clamp_drive(tau))
 
     def _rear_steer_and_fore_aft(self, u_mps2: float, e: Estimate, tau_demand_nm: float, dt_s: float) -> float:
         """Both locomotion laws: V_ry_dot = u to the rear steer by the steering-rate equation (after
@@ -298,8 +299,15 @@ class Controller:
             u_mps2, g.r_r_m, e.omega_r_rps, self.wheel_accel_rps2, e.delta_r_rad,
             c.balance.min_rolling_speed_mps, c.balance.steer_rate_max_rps,
         )
-        lim = c.balance.locomotion_steer_max_rad
+        lim, b = c.balance.locomotion_steer_max_rad, c.balance
         self.rear_steer_target_rad = max(-lim, min(lim, self.rear_steer_target_rad + rate * dt_s))
+        # At the clamp with the law pushing on into it, the drive takes over what the steer cannot do.
+        at_clamp = abs(self.rear_steer_target_rad) >= lim and rate * self.rear_steer_target_rad > 0.0
+        self.clamp_drive_weight = (locomotion.clamp_drive_weight(e.v_ox_mps, b.clamp_drive_full_below_mps, b.clamp_drive_none_above_mps)
+                                   if b.clamp_drive_vectoring and at_clamp else 0.0)
+        self.clamp_drive_nm = (locomotion.clamp_drive_torque(u_mps2, e.delta_r_rad, g.m_lateral_rear_kg * g.r_r_m,
+                                                             c.mode.transition_lateral_authority_min)
+                               if self.clamp_drive_weight > 0.0 else 0.0)
         self.tau_fore_aft_nm = (
             fore_aft.perturbation_torque(self.cpg.theta_rad, c.fore_aft.accel_amplitude_mps2, g.m_kg, g.r_r_m, self.duty_by_limb)
             if c.fore_aft.enabled and self.cpg.gait != "stop"
@@ -358,7 +366,13 @@ class Controller:
         if demand < 0.0:  # stand up, then brake
             demand *= front_rear.brake_share(cf, e.roll_rad)
         tau = inputs.speed_limited(demand + self.tau_fore_aft_nm, v_ox, self.v_limit_mps, c.drive)
-        return LawOutput(u, 0.0, fr.delta_f_rad, self._p1y_target_m, tau)
+        return LawOutput(u, 0.0, fr.delta_f_rad, self._p1y_target_m, self._with_clamp_drive(tau))
+
+    def _with_clamp_drive(self, tau_nm: float) -> float:
+        """The locomotion drive torque with the clamp's share (locomotion.clamp_drive_torque), within the motor's."""
+        w, lim = self.clamp_drive_weight, self.config.drive.tau_drive_max_nm
+        tau = (1.0 - w) * tau_nm + w * self.clamp_drive_nm
+        return max(-lim, min(lim, tau))
 
     def _standstill_or_transition(self, e: Estimate, d: inputs.Demand, mode: str, dt_s: float) -> "LawOutput":
         """Eqs. (u_DCM), (tau_drive) with our support feedback; the transition's vectoring."""

@@ -83,6 +83,33 @@ def feasible_forward_accel(v_ox_mps: float, delta_r_rad: float, rate_limit_rps: 
     return share * rate_limit_rps * rolling / s
 
 
+def clamp_drive_torque(u_mps2: float, delta_r_rad: float, m_y_r_kgm: float, lateral_authority_min: float) -> float:
+    """The wheel torque that makes V_ry_dot = u with the rear steer held at its clamp, N m (ours).
+
+    With delta_r_dot = 0 the equation after V_ry_dot leaves V_ry_dot = R_r omega_r_dot sin(delta_r):
+    the drive is then the only way to the u of Eq. (u_run), as in the transition's vectoring
+    (control/transition.py), whose lateral share this is: tau = m_y R_r u / sin(delta_r), with
+    |sin delta_r| floored at `lateral_authority_min`.
+    """
+    s = math.sin(delta_r_rad)
+    s = math.copysign(max(abs(s), lateral_authority_min), s if s != 0.0 else 1.0)
+    return m_y_r_kgm * u_mps2 / s
+
+
+def clamp_drive_weight(v_ox_mps: float, full_below_mps: float, none_above_mps: float) -> float:
+    """How much of the drive clamp_drive_torque takes, 1 -> 0 as V_ox rises through the band (ours).
+
+    Driving changes V_ox with V_ry, and with it the centripetal term (V_ox/L) V_ry of
+    Eq. (state_eq_run), which grows as V_ox^2: at a crawl the drive moves the support sideways
+    almost as the steer would; faster, the turn it tightens throws the body over (campaign).
+    """
+    if v_ox_mps <= full_below_mps:
+        return 1.0
+    if v_ox_mps >= none_above_mps:
+        return 0.0
+    return (none_above_mps - v_ox_mps) / (none_above_mps - full_below_mps)
+
+
 def steering_rate(
     u_mps2: float,
     r_r_m: float,
