@@ -46,10 +46,13 @@ class Plant:
     law: str = "paper"  # the controller's locomotion law (control/config.py LOCOMOTION_LAWS)
     actuator_limits: bool = True  # the motor limits of twin/actuators.py (defaults) in the plant
 
-    def build(self) -> Twin:
+    def build(self, control: ControlConfig | None = None) -> Twin:
+        """The twin of this plant. `control`: another controller configuration (an ablation; a
+        trace does not record it, so replay() always builds the default)."""
+        control = ControlConfig() if control is None else control
         return Twin(rider=self.rider, vef=self.vef, terrain=self.terrain, seed=self.seed,
                     rider_mass_kg=self.rider_mass_kg, cog_height_offset_m=self.cog_height_offset_m,
-                    sensors=SensorConfig(**self.sensors), control=ControlConfig(locomotion_law=self.law),
+                    sensors=SensorConfig(**self.sensors), control=dataclasses.replace(control, locomotion_law=self.law),
                     actuator_limits=ActuatorLimits() if self.actuator_limits else None)
 
 

@@ -1,0 +1,73 @@
+"""The drive at the rear steer's clamp (ours, issue 15; control/README.md): at a crawl, with the
+rear steer held at its 0.9 rad clamp, the wheel torque delivers the V_ry_dot of Eq. (u_run)."""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+
+import pytest
+
+from control import locomotion
+from control.config import BalanceConfig, ControlConfig
+from twin.campaign.profiles import make_profile
+from twin.campaign.ride import ride_seed, vary_plant
+from twin.campaign.trace import TICK_S, apply
+from twin.twin import Twin
+
+M_Y_R_KGM = 28.0  # m_y,rear R_r of the robot, about 186 kg x 0.15 m
+
+
+@pytest.mark.parametrize("delta_r", [0.9, -0.9, 0.6])
+@pytest.mark.parametrize("u", [3.0, -3.0])
+def test_the_clamp_torque_realises_the_laws_v_ry_dot_through_the_wheel(delta_r, u):
+    tau = locomotion.clamp_drive_torque(u, delta_r, M_Y_R_KGM, lateral_authority_min=0.5)
+    # The torque accelerates the contact along the wheel at tau / (m_y R_r); its sideways part is V_ry_dot.
+    assert (tau / M_Y_R_KGM) * math.sin(delta_r) == pytest.approx(u)
+    # Rolling forward with the wheel at +0.9 rad, more V_ry takes more speed, not a brake.
+    assert (tau > 0) == (u * delta_r > 0)
+
+
+def test_the_clamp_torque_keeps_its_lateral_authority_bounded_near_straight():
+    tau = locomotion.clamp_drive_torque(1.0, 0.01, M_Y_R_KGM, lateral_authority_min=0.5)
+    assert tau == pytest.approx(M_Y_R_KGM / 0.5)
+
+
+def test_the_clamp_drive_is_whole_at_a_crawl_and_gone_at_speed():
+    b = BalanceConfig()
+    w = [locomotion.clamp_drive_weight(v, b.clamp_drive_full_below_mps, b.clamp_drive_none_above_mps)
+         for v in (0.0, 0.3, 0.4, 0.5, 0.6, 1.0, 2.0)]
+    assert w[:3] == [1.0, 1.0, 1.0] and w[3] == pytest.approx(0.5) and w[4:] == [0.0, 0.0, 0.0]
+
+
+# The five stop_and_go rides of the fifth session's campaign that touched an outrigger (ride index,
+# time of the first contact then). Each started, was handed to the locomotion law at 0.4 m/s with
+# the rear wheel still at 0.7-0.87 rad, sat at the clamp for 1-2 s and rolled onto an outrigger.
+CLAMP_RIDES = [(17, 42.37), (48, 3.93), (68, 24.73), (85, 10.82), (178, 36.18)]
+
+
+def stop_and_go_ride(index: int, seconds: float, control: ControlConfig) -> dict:
+    """The campaign's ride (same seed, plant variations and rider) on `control`, to `seconds` or a fall."""
+    seed = ride_seed("stop_and_go", index)
+    profile = make_profile("stop_and_go", seed)
+    tw: Twin = vary_plant("stop_and_go", profile.rider, seed).build(control)
+    state, last = tw.reset(), None
+    for _ in range(int(round(seconds / TICK_S))):
+        command = profile(state)
+        if command != last:
+            apply(tw, *command)
+            last = command
+        state = tw.step(TICK_S)
+        if state["mode"] == "fallen":
+            break
+    return state
+
+
+def test_stop_and_go_rides_that_held_the_clamp_stay_off_the_outriggers_with_the_clamp_drive():
+    off = ControlConfig(balance=dataclasses.replace(BalanceConfig(), clamp_drive_vectoring=False))
+    for index, first_contact_s in CLAMP_RIDES:
+        seconds = first_contact_s + 2.0
+        without = stop_and_go_ride(index, seconds, off)
+        assert without["outrigger_events"] > 0, f"ride {index} no longer touches without the clamp drive"
+        with_it = stop_and_go_ride(index, seconds, ControlConfig())
+        assert with_it["outrigger_events"] == 0 and with_it["mode"] != "fallen", f"ride {index}"
