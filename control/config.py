@@ -276,6 +276,12 @@ class ModeConfig:
     # the instant a hard stop reached standstill, still rolled 0.03 rad, carried that roll into the
     # start and onto an outrigger. Above a full lean's own offset of P1y (0.011 m).
     start_dcm_max_m: float = 0.015
+    # ... and for the robot to have stopped spinning: a hard stop from a leaned turn can end at
+    # standstill with the rear wheel still driving sideways at 2 m/s, the robot pirouetting about
+    # its front contact at 1.3 rad/s (the DCM law balances that spin); a start then turns that
+    # wheel speed into forward speed at once and the spin's centripetal pull r^2 L_r (1 m/s^2,
+    # ten full leans) threw the robot over. r^2 L_r below a full lean's 0.096 m/s^2: r < 0.4 rad/s.
+    start_yaw_rate_max_rps: float = 0.4
     transition_goal_gain_per_s: float = 1.5  # weak pull of delta_r toward the mode's goal angle
     stop_brake_gain_nm_per_mps: float = 120.0
     standstill_steer_tolerance_rad: float = 0.03

@@ -248,7 +248,8 @@ class Controller:
         prev_mode = self.mode
         fallen = self.modes.has_fallen(e.roll_rad, e.roll_rate_rps, self.geometry.omega_rps)
         lim = self.config.mode.start_dcm_max_m
-        balanced = abs(e.p1y_m) < lim and abs(e.p1y_m + e.p1y_dot_mps / self.geometry.omega_rps) < lim
+        balanced = (abs(e.p1y_m) < lim and abs(e.p1y_m + e.p1y_dot_mps / self.geometry.omega_rps) < lim
+                    and abs(e.yaw_rate_rps) < self.config.mode.start_yaw_rate_max_rps)
         mode = self.modes.update(d.wants_motion, e.v_ox_mps, e.delta_r_rad, support_requested,
                                  feet_down=self.support_blend > 0.02, fallen=fallen, balanced=balanced)
         if mode == FALLEN:

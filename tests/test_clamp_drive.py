@@ -10,10 +10,7 @@ import pytest
 
 from control import locomotion
 from control.config import BalanceConfig, ControlConfig
-from twin.campaign.profiles import make_profile
-from twin.campaign.ride import ride_seed, vary_plant
-from twin.campaign.trace import TICK_S, apply
-from twin.twin import Twin
+from twin.campaign.ride import ride_seed, run_ride
 
 M_Y_R_KGM = 28.0  # m_y,rear R_r of the robot, about 186 kg x 0.15 m
 
@@ -46,28 +43,12 @@ def test_the_clamp_drive_is_whole_at_a_crawl_and_gone_at_speed():
 CLAMP_RIDES = [(17, 42.37), (48, 3.93), (68, 24.73), (85, 10.82), (178, 36.18)]
 
 
-def stop_and_go_ride(index: int, seconds: float, control: ControlConfig) -> dict:
-    """The campaign's ride (same seed, plant variations and rider) on `control`, to `seconds` or a fall."""
-    seed = ride_seed("stop_and_go", index)
-    profile = make_profile("stop_and_go", seed)
-    tw: Twin = vary_plant("stop_and_go", profile.rider, seed).build(control)
-    state, last = tw.reset(), None
-    for _ in range(int(round(seconds / TICK_S))):
-        command = profile(state)
-        if command != last:
-            apply(tw, *command)
-            last = command
-        state = tw.step(TICK_S)
-        if state["mode"] == "fallen":
-            break
-    return state
-
-
 def test_stop_and_go_rides_that_held_the_clamp_stay_off_the_outriggers_with_the_clamp_drive():
     off = ControlConfig(balance=dataclasses.replace(BalanceConfig(), clamp_drive_vectoring=False))
     for index, first_contact_s in CLAMP_RIDES:
         seconds = first_contact_s + 2.0
-        without = stop_and_go_ride(index, seconds, off)
+        seed = ride_seed("stop_and_go", index)
+        without = run_ride("stop_and_go", seed, seconds, keep_trace="never", control=off)
         assert without["outrigger_events"] > 0, f"ride {index} no longer touches without the clamp drive"
-        with_it = stop_and_go_ride(index, seconds, ControlConfig())
-        assert with_it["outrigger_events"] == 0 and with_it["mode"] != "fallen", f"ride {index}"
+        with_it = run_ride("stop_and_go", seed, seconds, keep_trace="never")
+        assert with_it["contact_free"] and not with_it["capsized"], f"ride {index}"

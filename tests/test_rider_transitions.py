@@ -10,12 +10,17 @@ brakes from every speed, straight and in a turn.
 
 from __future__ import annotations
 
+import dataclasses
 import itertools
+import math
 
 import pytest
 
+from control.config import BalanceConfig, ControlConfig, ModeConfig
+
 from twin import Twin
 from twin.campaign.profiles import speed_holder_throttle
+from twin.campaign.ride import ride_seed, run_ride
 
 ROLL_BUDGET_RAD = 0.06  # the envelope's budget (0.68 x 0.088 rad); the outriggers touch at 0.088
 
@@ -111,3 +116,19 @@ def test_after_a_stop_the_rear_wheel_comes_to_rest_instead_of_spinning_the_robot
     s, peak, modes = ride([(8.0, hold(1.0, steer=0.7)), (4.0, raw(-1.0, steer=0.7)), (14.0, raw(0.0, steer=0.7))])
     assert s["mode"] == "standstill"
     assert abs(s["omega_r_rps"]) < 0.05 and abs(s["yaw_rate_rps"]) < 0.005
+
+
+def test_a_start_waits_for_a_spinning_standstill_to_slow_down():
+    """Campaign ride aggressive #1 (fifth session): a hard stop from a leaned turn at 2 m/s ended in
+    standstill with the rear wheel driving sideways at 2 m/s, the robot pirouetting at 1.3 rad/s
+    with P1y and the DCM near zero; full throttle started it, the spin's wheel speed became forward
+    speed at once and the robot capsized 0.4 s later. With the start held until the yaw rate is
+    below ModeConfig.start_yaw_rate_max_rps it waits in standstill instead. (The clamp drive is
+    off in both rides, so that the ride reaches that stop as it did then.)"""
+    no_clamp = dataclasses.replace(BalanceConfig(), clamp_drive_vectoring=False)
+    seed = ride_seed("aggressive", 1)
+    eager = ControlConfig(balance=no_clamp, mode=dataclasses.replace(ModeConfig(), start_yaw_rate_max_rps=math.inf))
+    fell = run_ride("aggressive", seed, 20.0, keep_trace="never", control=eager)
+    assert fell["capsized"] and 16.0 < fell["fallen_t"] < 17.0
+    waited = run_ride("aggressive", seed, 20.0, keep_trace="never", control=ControlConfig(balance=no_clamp))
+    assert not waited["capsized"]

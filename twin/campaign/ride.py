@@ -6,7 +6,7 @@ import dataclasses
 
 import numpy as np
 
-from control.config import ModeConfig
+from control.config import ControlConfig, ModeConfig
 
 from twin.campaign.profiles import make_profile
 from twin.campaign.trace import TICK_S, InputTrace, Plant, apply
@@ -45,15 +45,17 @@ def ride_seed(profile_name: str, index: int, base_seed: int = 0) -> int:
 
 
 def run_ride(profile_name: str, seed: int, seconds: float, vary: bool = True, keep_trace: str = "fail",
-             law: str = "paper", actuator_limits: bool = True) -> dict:
+             law: str = "paper", actuator_limits: bool = True, control: ControlConfig | None = None) -> dict:
     """Ride for `seconds` (or until the robot falls). Returns the ride's record (JSON types).
 
     keep_trace: "fail" (only a failing ride carries its trace), "always" or "never".
+    control: another controller configuration, for ablations (the trace does not record it, so a
+    replay of such a ride rides the default controller).
     """
     profile = make_profile(profile_name, seed)
     plant = (vary_plant(profile_name, profile.rider, seed, law, actuator_limits) if vary
              else Plant(rider=profile.rider, seed=int(seed), law=law, actuator_limits=actuator_limits))
-    tw = plant.build()
+    tw = plant.build(control)
     state = tw.reset()
     trace = InputTrace(plant, seconds, meta={"profile": profile_name})
     last = None
