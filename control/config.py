@@ -162,11 +162,14 @@ class BalanceConfig:
     # Share of that rate the drive's own push on V_ry may use (locomotion.feasible_forward_accel, ours).
     drive_steer_rate_share: float = 0.5
     locomotion_steer_max_rad: float = 0.9
-    # Ours (locomotion.clamp_drive_torque): with the rear steer at that clamp and the law asking for
-    # more, the drive delivers Eq. (u_run)'s V_ry_dot instead of the rider's torque, fully below the
-    # first speed and fading out by the second (a start handed over at 0.4 m/s with the wheel still
-    # at 0.7-0.9 rad held the clamp for 1-2 s and rolled onto an outrigger; ROBUSTNESS.md).
-    clamp_drive_vectoring: bool = True
+    # Ours (Controller._with_clamp_drive): with the rear steer at that clamp and the law asking for
+    # more, the drive takes over. At a crawl it delivers Eq. (u_run)'s V_ry_dot
+    # (locomotion.clamp_drive_torque) instead of the rider's torque; faster it brakes at least as a
+    # full push of the grip (DriveConfig.tau_brake_max_nm); the crawl's share is whole below the
+    # first speed and gone above the second. (A start handed over at 0.4 m/s with the wheel still
+    # at 0.7-0.9 rad held the clamp for 1-2 s and rolled onto an outrigger; a turn at 1.5-2 m/s that
+    # saturated the steer rolled over. control/README.md and docs/ROBUSTNESS.md give the figures.)
+    clamp_drive: bool = True
     clamp_drive_full_below_mps: float = 0.4
     clamp_drive_none_above_mps: float = 0.6
     min_rolling_speed_mps: float = 0.15  # |R_r omega_r cos delta_r| floor in the steering law

@@ -164,7 +164,7 @@ class Controller:
         self.rear_steer_target_rad = self.modes.standstill_sign * HALF_PI
         self.prev_wheel_rps: float | None = None
         self.wheel_accel_rps2 = 0.0
-        self.clamp_drive_weight, self.clamp_drive_nm = 0.0, 0.0
+        self.clamp_drive_weight, self.clamp_drive_nm, self.at_clamp = 0.0, 0.0, False
         self._alpha_dt, self._alpha = None, 0.0
         self.limb_clock_s = 0.0
         self.limb_elapsed_s = 0.0
@@ -303,9 +303,10 @@ class Controller:
         lim, b = c.balance.locomotion_steer_max_rad, c.balance
         self.rear_steer_target_rad = max(-lim, min(lim, self.rear_steer_target_rad + rate * dt_s))
         # At the clamp with the law pushing on into it, the drive takes over what the steer cannot do.
-        at_clamp = abs(self.rear_steer_target_rad) >= lim and rate * self.rear_steer_target_rad > 0.0
+        self.at_clamp = (b.clamp_drive and abs(self.rear_steer_target_rad) >= lim
+                         and rate * self.rear_steer_target_rad > 0.0)
         self.clamp_drive_weight = (locomotion.clamp_drive_weight(e.v_ox_mps, b.clamp_drive_full_below_mps, b.clamp_drive_none_above_mps)
-                                   if b.clamp_drive_vectoring and at_clamp else 0.0)
+                                   if self.at_clamp else 0.0)
         self.clamp_drive_nm = (locomotion.clamp_drive_torque(u_mps2, e.delta_r_rad, g.m_lateral_rear_kg * g.r_r_m,
                                                              c.mode.transition_lateral_authority_min)
                                if self.clamp_drive_weight > 0.0 else 0.0)
@@ -370,10 +371,15 @@ class Controller:
         return LawOutput(u, 0.0, fr.delta_f_rad, self._p1y_target_m, self._with_clamp_drive(tau))
 
     def _with_clamp_drive(self, tau_nm: float) -> float:
-        """The locomotion drive torque with the clamp's share (locomotion.clamp_drive_torque), within the motor's."""
-        w, lim = self.clamp_drive_weight, self.config.drive.tau_drive_max_nm
-        tau = (1.0 - w) * tau_nm + w * self.clamp_drive_nm
-        return max(-lim, min(lim, tau))
+        """The locomotion drive torque at the rear steer's clamp (ours, control/README.md): at a crawl
+        the law's V_ry_dot through the wheel (locomotion.clamp_drive_torque), faster at least a full
+        brake; the two blended by clamp_drive_weight. Within the motor's torque."""
+        lim = self.config.drive.tau_drive_max_nm
+        if self.at_clamp:
+            w = self.clamp_drive_weight
+            brake = min(tau_nm, -self.config.drive.tau_brake_max_nm)
+            tau_nm = (1.0 - w) * brake + w * self.clamp_drive_nm
+        return max(-lim, min(lim, tau_nm))
 
     def _standstill_or_transition(self, e: Estimate, d: inputs.Demand, mode: str, dt_s: float) -> "LawOutput":
         """Eqs. (u_DCM), (tau_drive) with our support feedback; the transition's vectoring."""

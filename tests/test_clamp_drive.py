@@ -44,7 +44,7 @@ CLAMP_RIDES = [(17, 42.37), (48, 3.93), (68, 24.73), (85, 10.82), (178, 36.18)]
 
 
 def test_stop_and_go_rides_that_held_the_clamp_stay_off_the_outriggers_with_the_clamp_drive():
-    off = ControlConfig(balance=dataclasses.replace(BalanceConfig(), clamp_drive_vectoring=False))
+    off = ControlConfig(balance=dataclasses.replace(BalanceConfig(), clamp_drive=False))
     for index, first_contact_s in CLAMP_RIDES:
         seconds = first_contact_s + 2.0
         seed = ride_seed("stop_and_go", index)
@@ -52,3 +52,19 @@ def test_stop_and_go_rides_that_held_the_clamp_stay_off_the_outriggers_with_the_
         assert without["outrigger_events"] > 0, f"ride {index} no longer touches without the clamp drive"
         with_it = run_ride("stop_and_go", seed, seconds, keep_trace="never")
         assert with_it["contact_free"] and not with_it["capsized"], f"ride {index}"
+
+
+# Campaign rides of `aggressive` (full throttle, full-lock steer and full leans switched every
+# 0.5-2 s) that capsized within 6 s in the fifth session: a turn at 1.5-2 m/s saturated the rear
+# steer, and the robot rolled over. (index, time of the fall then)
+CLAMP_AT_SPEED_RIDES = [(16, 4.24), (19, 5.56), (22, 5.20)]
+
+
+def test_a_turn_that_saturates_the_rear_steer_at_speed_is_braked_out_of_instead_of_rolling_over():
+    off = ControlConfig(balance=dataclasses.replace(BalanceConfig(), clamp_drive=False))
+    for index, fallen_s in CLAMP_AT_SPEED_RIDES:
+        seed = ride_seed("aggressive", index)
+        without = run_ride("aggressive", seed, 9.0, keep_trace="never", control=off)
+        assert without["capsized"] and without["fallen_t"] == pytest.approx(fallen_s, abs=0.01), f"ride {index}"
+        with_it = run_ride("aggressive", seed, 9.0, keep_trace="never")
+        assert not with_it["capsized"], f"ride {index} capsized at {with_it['fallen_t']} s"

@@ -125,7 +125,7 @@ def test_a_start_waits_for_a_spinning_standstill_to_slow_down():
     speed at once and the robot capsized 0.4 s later. With the start held until the yaw rate is
     below ModeConfig.start_yaw_rate_max_rps it waits in standstill instead. (The clamp drive is
     off in both rides, so that the ride reaches that stop as it did then.)"""
-    no_clamp = dataclasses.replace(BalanceConfig(), clamp_drive_vectoring=False)
+    no_clamp = dataclasses.replace(BalanceConfig(), clamp_drive=False)
     seed = ride_seed("aggressive", 1)
     eager = ControlConfig(balance=no_clamp, mode=dataclasses.replace(ModeConfig(), start_yaw_rate_max_rps=math.inf))
     fell = run_ride("aggressive", seed, 20.0, keep_trace="never", control=eager)
