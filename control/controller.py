@@ -376,6 +376,8 @@ class Controller:
         brake; the two blended by clamp_drive_weight. Within the motor's torque."""
         lim = self.config.drive.tau_drive_max_nm
         if self.at_clamp:
+            status = self.envelope.status  # said in the state: the drive is balancing or braking
+            status.limited, status.limiting = status.limited + ("rear_steer",), True
             w = self.clamp_drive_weight
             brake = min(tau_nm, -self.config.drive.tau_brake_max_nm)
             tau_nm = (1.0 - w) * brake + w * self.clamp_drive_nm

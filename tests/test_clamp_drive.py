@@ -68,3 +68,27 @@ def test_a_turn_that_saturates_the_rear_steer_at_speed_is_braked_out_of_instead_
         assert without["capsized"] and without["fallen_t"] == pytest.approx(fallen_s, abs=0.01), f"ride {index}"
         with_it = run_ride("aggressive", seed, 9.0, keep_trace="never")
         assert not with_it["capsized"], f"ride {index} capsized at {with_it['fallen_t']} s"
+
+
+def test_the_state_says_when_the_drive_takes_over_at_the_clamp():
+    """envelope.limited names "rear_steer" while the clamp drive acts (the dashboard says so)."""
+    from twin.campaign.profiles import make_profile
+    from twin.campaign.ride import vary_plant
+    from twin.campaign.trace import TICK_S, apply
+
+    seed = ride_seed("stop_and_go", 48)  # handed over at 0.4 m/s with the wheel at the clamp (above)
+    profile = make_profile("stop_and_go", seed)
+    tw = vary_plant("stop_and_go", profile.rider, seed).build()
+    state, last, said = tw.reset(), None, []
+    for _ in range(int(round(6.0 / TICK_S))):
+        command = profile(state)
+        if command != last:
+            apply(tw, *command)
+            last = command
+        state = tw.step(TICK_S)
+        env = state["envelope"]
+        if "rear_steer" in env["limited"]:
+            assert env["limiting"] and state["mode"] == "locomotion"
+            assert abs(tw.controller.rear_steer_target_rad) == pytest.approx(0.9)  # the rear steer held at its clamp
+            said.append(state["t"])
+    assert said, "the clamp drive never acted on this ride"

@@ -45,7 +45,10 @@ class EnvelopeStatus(_Part):
     roll_budget_rad: float = Field(description="the governor's bound on the predicted steady roll")
     steer_limit_rad: float = Field(description="|delta_f| allowed now in the rider's direction")
     limiting: bool
-    limited: list[Literal["steer", "lean", "p1yd", "speed"]]
+    limited: list[Literal["steer", "lean", "p1yd", "speed", "rear_steer"]] = Field(
+        description="what the envelope limits this tick: the rider's steer, the lean response (VEF), the remote's "
+                    "P1yd, the speed (a held disturbance), or rear_steer: the rear steer is at its clamp and the "
+                    "drive balances (at a crawl) or brakes (faster) in its place")
     predicted_roll_rad: float
     predicted_yaw_rate_rps: float
 

@@ -352,7 +352,8 @@ function renderStatus(s) {
   const limiting = !!(env && env.limiting && s.mode !== "fallen");
   $("envelope-note").hidden = !limiting;
   if (limiting) {
-    const what = env.limited.map((k) => k === "steer" ? "steering" : k === "lean" ? "lean response" : "P1yd").join(" and ");
+    const names = {steer: "steering", lean: "lean response", p1yd: "P1yd", speed: "speed", rear_steer: "rear steer (at its clamp: the drive takes over)"};
+    const what = env.limited.map((k) => names[k] || k).join(" and ");
     $("envelope-text").textContent = `${what} limited at this speed (roll budget ±${env.roll_budget_rad.toFixed(3)} rad, steer ≤ ${env.steer_limit_rad.toFixed(3)} rad)`;
   }
   $("s-vox").textContent = fmt(s.v_ox_mps, 2, "m/s");
