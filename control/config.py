@@ -212,6 +212,17 @@ class EnvelopeConfig:
     # 1.17-1.40x at 1.3-2.0 m/s (the linear model: a few percent), which took the whole budget to
     # 0.070-0.076 rad, 12 mrad from the outriggers; the share keeps the peak near the budget.
     steer_budget_share: float = 0.75
+    # The roll brake (envelope.roll_brake_share, ours): above roll_brake_above_mps, a measured
+    # |phi_b| past the roll budget that is still growing brakes, with the motor's whole torque by
+    # roll_brake_full_share x the budget (0.078 rad, 10 mrad before the outriggers). The governor
+    # bounds a predicted steady state; MuJoCo's roll under a held lean at speed creeps past it
+    # (docs/ROBUSTNESS.md), and slowing down shrinks that response (1/(L_f omega - V_ox)). From the
+    # budget, not below: full steer's steady turn rolls 1.1-1.15x its 0.75 share (0.050 rad) and a
+    # brake from 0.6x the budget made such a turn surge (1.5 -> 0.6 -> 1.5 m/s every 3.6 s).
+    # Not at a crawl: there the rear steer's clamp drive balances with the same motor.
+    roll_brake_from_share: float = 1.0
+    roll_brake_full_share: float = 1.3
+    roll_brake_above_mps: float = 0.6
     p1yd_rate_max_mps: float = 0.25  # the remote's P1yd: full range (0.065 m) in 0.26 s
     # Feed delta_f into the observer's model (Eq. (V_by_DOB)), so the VEF does not
     # amplify the rider's own steering (False: the paper's footnote read literally).

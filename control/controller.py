@@ -14,7 +14,7 @@ from typing import NamedTuple
 import numpy as np
 
 from control import clearance, fore_aft, front_rear, inputs, locomotion, neck, standstill
-from control.envelope import Envelope, EnvelopeStatus, delta_f_model_dot
+from control.envelope import Envelope, EnvelopeStatus, delta_f_model_dot, roll_brake_share
 from control.estimation import Estimate, estimate
 from control.gains import GainSchedule, Gains, check_stable
 from control.config import FORELIMBS, LIMBS, LOCOMOTION_LAWS, ControlConfig, RobotGeometry, speed_limit_mps
@@ -289,6 +289,14 @@ class Controller:
         demand = self._rear_steer_and_fore_aft(u, e, d.tau_demand_nm, dt_s)
         v_limit = env.speed_limit_mps(self.v_limit_mps, v_ox) if c.envelope.enabled else self.v_limit_mps
         tau = inputs.speed_limited(demand + self.tau_fore_aft_nm, v_ox, v_limit, c.drive)
+        if c.envelope.enabled and v_ox > c.envelope.roll_brake_above_mps:
+            # A measured roll past the budget and still growing brakes (ours): the governor predicts a steady state.
+            k = roll_brake_share(e.roll_rad, env.roll_budget_rad, c.envelope.roll_brake_from_share,
+                                 c.envelope.roll_brake_full_share)
+            if k > 0.0 and e.roll_rad * e.roll_rate_rps > 0.0:
+                tau = min(tau, -k * c.drive.tau_drive_max_nm)
+                if "speed" not in env.status.limited:
+                    env.status.limited, env.status.limiting = env.status.limited + ("speed",), True
         return LawOutput(u, v_byd, delta_f, p1yd, self._with_clamp_drive(tau))
 
     def _rear_steer_and_fore_aft(self, u_mps2: float, e: Estimate, tau_demand_nm: float, dt_s: float) -> float:

@@ -184,6 +184,17 @@ def clip(x: float, lo: float, hi: float) -> float:
     return lo if x < lo else hi if x > hi else x
 
 
+def roll_brake_share(roll_rad: float, roll_budget_rad: float, from_share: float, full_share: float) -> float:
+    """How hard the roll brake acts, 0..1 (ours): 0 below from_share x the roll budget, 1 from
+    full_share x the budget, linear between. The governor bounds the steady state that
+    Eqs. (state_eq_run), (u_run) predict; this acts on the measured roll when a transient, or a
+    response MuJoCo shows larger than the model's, carries it toward the outriggers."""
+    lo, hi = from_share * roll_budget_rad, full_share * roll_budget_rad
+    if hi <= lo:
+        return 0.0
+    return clip((abs(roll_rad) - lo) / (hi - lo), 0.0, 1.0)
+
+
 @dataclasses.dataclass
 class EnvelopeStatus:
     """What the envelope did this tick (published in the state as `envelope`)."""

@@ -1,14 +1,16 @@
-"""The drive at the rear steer's clamp (ours, issue 15; control/README.md): at a crawl, with the
-rear steer held at its 0.9 rad clamp, the wheel torque delivers the V_ry_dot of Eq. (u_run)."""
+"""The drive takes over from the rear steer (ours, issue 15; control/README.md, "Additions for
+riders"): at the 0.9 rad clamp it delivers Eq. (u_run)'s V_ry_dot at a crawl and brakes faster;
+a roll past the budget and still growing brakes. Each addition against the campaign rides it
+was made for, with the additions of this test's name taken out (tests/ablations.py)."""
 
 from __future__ import annotations
 
-import dataclasses
 import math
 
 import pytest
 
 from control import locomotion
+from ablations import controller_without
 from control.config import BalanceConfig, ControlConfig
 from twin.campaign.ride import ride_seed, run_ride
 
@@ -44,13 +46,13 @@ CLAMP_RIDES = [(17, 42.37), (48, 3.93), (68, 24.73), (85, 10.82), (178, 36.18)]
 
 
 def test_stop_and_go_rides_that_held_the_clamp_stay_off_the_outriggers_with_the_clamp_drive():
-    off = ControlConfig(balance=dataclasses.replace(BalanceConfig(), clamp_drive=False))
+    off, on = controller_without(), controller_without(clamp_drive=False)  # the fifth session's; + the clamp drive
     for index, first_contact_s in CLAMP_RIDES:
         seconds = first_contact_s + 2.0
         seed = ride_seed("stop_and_go", index)
         without = run_ride("stop_and_go", seed, seconds, keep_trace="never", control=off)
         assert without["outrigger_events"] > 0, f"ride {index} no longer touches without the clamp drive"
-        with_it = run_ride("stop_and_go", seed, seconds, keep_trace="never")
+        with_it = run_ride("stop_and_go", seed, seconds, keep_trace="never", control=on)
         assert with_it["contact_free"] and not with_it["capsized"], f"ride {index}"
 
 
@@ -61,12 +63,12 @@ CLAMP_AT_SPEED_RIDES = [(16, 4.24), (19, 5.56), (22, 5.20)]
 
 
 def test_a_turn_that_saturates_the_rear_steer_at_speed_is_braked_out_of_instead_of_rolling_over():
-    off = ControlConfig(balance=dataclasses.replace(BalanceConfig(), clamp_drive=False))
+    off, on = controller_without(), controller_without(clamp_drive=False)
     for index, fallen_s in CLAMP_AT_SPEED_RIDES:
         seed = ride_seed("aggressive", index)
         without = run_ride("aggressive", seed, 9.0, keep_trace="never", control=off)
         assert without["capsized"] and without["fallen_t"] == pytest.approx(fallen_s, abs=0.01), f"ride {index}"
-        with_it = run_ride("aggressive", seed, 9.0, keep_trace="never")
+        with_it = run_ride("aggressive", seed, 9.0, keep_trace="never", control=on)
         assert not with_it["capsized"], f"ride {index} capsized at {with_it['fallen_t']} s"
 
 
@@ -92,3 +94,27 @@ def test_the_state_says_when_the_drive_takes_over_at_the_clamp():
             assert abs(tw.controller.rear_steer_target_rad) == pytest.approx(0.9)  # the rear steer held at its clamp
             said.append(state["t"])
     assert said, "the clamp drive never acted on this ride"
+
+
+def test_the_roll_brake_is_off_inside_the_budget_and_whole_near_the_outriggers():
+    from control.envelope import roll_brake_share
+
+    e = ControlConfig().envelope
+    budget = 0.06
+    share = [roll_brake_share(r, budget, e.roll_brake_from_share, e.roll_brake_full_share) for r in (0.0, 0.05, 0.06, -0.069, 0.078, 0.088)]
+    assert share[:3] == [0.0, 0.0, 0.0] and share[3] == pytest.approx(0.5) and share[4:] == [1.0, 1.0]
+
+
+# Campaign rides of `newcomer` (raw joystick values: full leans held at 1.5-2 m/s) that capsized
+# with the clamp drive and the spin wait but without the roll brake. (index, seconds to ride)
+ROLL_BRAKE_RIDES = [(14, 9.0), (29, 15.0)]
+
+
+def test_a_roll_creeping_past_the_budget_at_speed_is_braked_before_the_robot_rolls_over():
+    for index, seconds in ROLL_BRAKE_RIDES:
+        seed = ride_seed("newcomer", index)
+        without = run_ride("newcomer", seed, seconds, keep_trace="never",
+                           control=controller_without(clamp_drive=False, yaw_wait=False))
+        assert without["capsized"], f"ride {index} no longer capsizes without the roll brake"
+        with_it = run_ride("newcomer", seed, seconds, keep_trace="never")
+        assert not with_it["capsized"], f"ride {index} capsized at {with_it['fallen_t']} s"

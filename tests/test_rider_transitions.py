@@ -10,13 +10,11 @@ brakes from every speed, straight and in a turn.
 
 from __future__ import annotations
 
-import dataclasses
 import itertools
-import math
 
 import pytest
 
-from control.config import BalanceConfig, ControlConfig, ModeConfig
+from ablations import controller_without
 
 from twin import Twin
 from twin.campaign.profiles import speed_holder_throttle
@@ -124,11 +122,9 @@ def test_a_start_waits_for_a_spinning_standstill_to_slow_down():
     with P1y and the DCM near zero; full throttle started it, the spin's wheel speed became forward
     speed at once and the robot capsized 0.4 s later. With the start held until the yaw rate is
     below ModeConfig.start_yaw_rate_max_rps it waits in standstill instead. (The clamp drive is
-    off in both rides, so that the ride reaches that stop as it did then.)"""
-    no_clamp = dataclasses.replace(BalanceConfig(), clamp_drive=False)
+    off in both rides, and so is the roll brake, so that the ride reaches that stop as it did then.)"""
     seed = ride_seed("aggressive", 1)
-    eager = ControlConfig(balance=no_clamp, mode=dataclasses.replace(ModeConfig(), start_yaw_rate_max_rps=math.inf))
-    fell = run_ride("aggressive", seed, 20.0, keep_trace="never", control=eager)
+    fell = run_ride("aggressive", seed, 20.0, keep_trace="never", control=controller_without())
     assert fell["capsized"] and 16.0 < fell["fallen_t"] < 17.0
-    waited = run_ride("aggressive", seed, 20.0, keep_trace="never", control=ControlConfig(balance=no_clamp))
+    waited = run_ride("aggressive", seed, 20.0, keep_trace="never", control=controller_without(yaw_wait=False))
     assert not waited["capsized"]
