@@ -164,7 +164,7 @@ class Controller:
         self.rear_steer_target_rad = self.modes.standstill_sign * HALF_PI
         self.prev_wheel_rps: float | None = None
         self.wheel_accel_rps2 = 0.0
-        self.clamp_drive_weight, self.clamp_drive_nm, self.at_clamp = 0.0, 0.0, False
+        self.at_clamp = False  # the rear steer at its clamp with the law pushing into it (this tick)
         self._alpha_dt, self._alpha = None, 0.0
         self.limb_clock_s = 0.0
         self.limb_elapsed_s = 0.0
@@ -295,9 +295,8 @@ class Controller:
                                  c.envelope.roll_brake_full_share)
             if k > 0.0 and e.roll_rad * e.roll_rate_rps > 0.0:
                 tau = min(tau, -k * c.drive.tau_drive_max_nm)
-                if "speed" not in env.status.limited:
-                    env.status.limited, env.status.limiting = env.status.limited + ("speed",), True
-        return LawOutput(u, v_byd, delta_f, p1yd, self._with_clamp_drive(tau))
+                env.mark_limited("speed")
+        return LawOutput(u, v_byd, delta_f, p1yd, self._with_clamp_drive(tau, u, e))
 
     def _rear_steer_and_fore_aft(self, u_mps2: float, e: Estimate, tau_demand_nm: float, dt_s: float) -> float:
         """Both locomotion laws: V_ry_dot = u to the rear steer by the steering-rate equation (after
@@ -308,16 +307,11 @@ class Controller:
             u_mps2, g.r_r_m, e.omega_r_rps, self.wheel_accel_rps2, e.delta_r_rad,
             c.balance.min_rolling_speed_mps, c.balance.steer_rate_max_rps,
         )
-        lim, b = c.balance.locomotion_steer_max_rad, c.balance
+        lim = c.balance.locomotion_steer_max_rad
         self.rear_steer_target_rad = max(-lim, min(lim, self.rear_steer_target_rad + rate * dt_s))
-        # At the clamp with the law pushing on into it, the drive takes over what the steer cannot do.
-        self.at_clamp = (b.clamp_drive and abs(self.rear_steer_target_rad) >= lim
+        # At the clamp with the law pushing on into it: the drive takes over (_with_clamp_drive).
+        self.at_clamp = (c.balance.clamp_drive and abs(self.rear_steer_target_rad) >= lim
                          and rate * self.rear_steer_target_rad > 0.0)
-        self.clamp_drive_weight = (locomotion.clamp_drive_weight(e.v_ox_mps, b.clamp_drive_full_below_mps, b.clamp_drive_none_above_mps)
-                                   if self.at_clamp else 0.0)
-        self.clamp_drive_nm = (locomotion.clamp_drive_torque(u_mps2, e.delta_r_rad, g.m_lateral_rear_kg * g.r_r_m,
-                                                             c.mode.transition_lateral_authority_min)
-                               if self.clamp_drive_weight > 0.0 else 0.0)
         self.tau_fore_aft_nm = (
             fore_aft.perturbation_torque(self.cpg.theta_rad, c.fore_aft.accel_amplitude_mps2, g.m_kg, g.r_r_m, self.duty_by_limb)
             if c.fore_aft.enabled and self.cpg.gait != "stop"
@@ -376,19 +370,21 @@ class Controller:
         if demand < 0.0:  # stand up, then brake
             demand *= front_rear.brake_share(cf, e.roll_rad)
         tau = inputs.speed_limited(demand + self.tau_fore_aft_nm, v_ox, self.v_limit_mps, c.drive)
-        return LawOutput(u, 0.0, fr.delta_f_rad, self._p1y_target_m, self._with_clamp_drive(tau))
+        return LawOutput(u, 0.0, fr.delta_f_rad, self._p1y_target_m, self._with_clamp_drive(tau, u, e))
 
-    def _with_clamp_drive(self, tau_nm: float) -> float:
+    def _with_clamp_drive(self, tau_nm: float, u_mps2: float, e: Estimate) -> float:
         """The locomotion drive torque at the rear steer's clamp (ours, control/README.md): at a crawl
         the law's V_ry_dot through the wheel (locomotion.clamp_drive_torque), faster at least a full
-        brake; the two blended by clamp_drive_weight. Within the motor's torque."""
-        lim = self.config.drive.tau_drive_max_nm
+        brake; the two blended by locomotion.clamp_drive_weight. Within the motor's torque."""
+        c, g = self.config, self.geometry
         if self.at_clamp:
-            status = self.envelope.status  # said in the state: the drive is balancing or braking
-            status.limited, status.limiting = status.limited + ("rear_steer",), True
-            w = self.clamp_drive_weight
-            brake = min(tau_nm, -self.config.drive.tau_brake_max_nm)
-            tau_nm = (1.0 - w) * brake + w * self.clamp_drive_nm
+            self.envelope.mark_limited("rear_steer")  # said in the state: the drive balances or brakes
+            w = locomotion.clamp_drive_weight(e.v_ox_mps, c.balance.clamp_drive_full_below_mps,
+                                              c.balance.clamp_drive_none_above_mps)
+            crawl = (locomotion.clamp_drive_torque(u_mps2, e.delta_r_rad, g.m_lateral_rear_kg * g.r_r_m,
+                                                   c.mode.transition_lateral_authority_min) if w > 0.0 else 0.0)
+            tau_nm = (1.0 - w) * min(tau_nm, -c.drive.tau_brake_max_nm) + w * crawl
+        lim = c.drive.tau_drive_max_nm
         return max(-lim, min(lim, tau_nm))
 
     def _standstill_or_transition(self, e: Estimate, d: inputs.Demand, mode: str, dt_s: float) -> "LawOutput":

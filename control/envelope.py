@@ -275,9 +275,13 @@ class Envelope:
         """speed_allowance_mps, and "speed" in this tick's status while it holds the robot back."""
         v_limit = self.speed_allowance_mps(v_max_mps)
         if v_limit < v_max_mps - 1e-6 and v_ox_mps > v_limit:
-            self.status.limited = self.status.limited + ("speed",)
-            self.status.limiting = True
+            self.mark_limited("speed")
         return v_limit
+
+    def mark_limited(self, what: str) -> None:
+        """Name `what` in this tick's status (once) as limited by the envelope's additions."""
+        if what not in self.status.limited:
+            self.status.limited, self.status.limiting = self.status.limited + (what,), True
 
     def steer_allowance_rad(self, v_ox_mps: float) -> float:
         """|delta_f| that alone brings the predicted roll to the budget at this speed (<= the wheel's range)."""
