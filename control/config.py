@@ -152,6 +152,10 @@ class BalanceConfig:
     standstill_support_integrate_below_mps: float = 0.3  # X_s integrates only while |V_s| is below this
     standstill_support_position_max_m: float = 1.5  # anti-windup of X_s (a full 0.3 rad lean needs ~1.2 m)
     standstill_p1yd_free_m: float = 0.005  # ... faded out as |P1yd| grows to this
+    # A lean request held at standstill spins the robot up without bound (standstill.spin_share,
+    # ours): from half this yaw rate it gives way, wholly at it, and the support feedback takes the
+    # spin back down. Above the 0.73 rad/s that the riderless scenario's +-0.05 m steps reach.
+    standstill_spin_max_rps: float = 1.2
     lambda1: float = -4.0  # locomotion poles lambda1, lambda2 (lambda3 = -omega)
     lambda2: float = -5.0
     k_dob_per_s: float = 5.0  # K_DOB of Eq. (V_by_DOB)

@@ -392,11 +392,18 @@ class Controller:
         g, c, env = self.geometry, self.config, self.envelope
         p1y, delta_r = e.p1y_m, e.delta_r_rad
         self.tau_fore_aft_nm = 0.0
+        spin = 0.0
         if c.envelope.enabled:
             # Standstill balance assumes delta_f = 0 (paper, before Eq. (tau_drive)): with the front
             # wheel turned, the sideways-driven rear wheel spins the robot about its front contact.
             # The transition carries no lean request: P1yd returns to 0 while delta_r travels.
             delta_f, p1yd = env.step_standstill(0.0 if mode == TRANSITION else d.p1yd_request_m, dt_s)
+            spin = standstill.spin_share(e.yaw_rate_rps, c.balance.standstill_spin_max_rps)
+            if p1yd * e.v_ry_mps <= 0.0:
+                spin = 0.0  # a lean request that brakes the spin is left alone
+            if spin > 0.0:  # ... one that drives it gives way, and the support feedback comes back
+                p1yd = env.p1yd_m = p1yd * (1.0 - spin)
+                env.mark_limited("p1yd")
         else:
             delta_f, p1yd = inputs.front_steer_from_grip(d.steer, c.drive), d.p1yd_request_m
         u = standstill.dcm_input(p1y, e.p1y_dot_mps, p1yd, self.k_xi, g.omega_rps)
@@ -409,8 +416,9 @@ class Controller:
             # support brought to rest where it stood (standstill.support_feedback).
             self.rear_steer_target_rad = self.modes.standstill_goal(delta_r)
             # A remote lean (P1yd) held at standstill needs the support to keep accelerating
-            # (u_ff = omega^2 P1yd): the support is brought to rest only when no lean is asked for.
-            hold = max(0.0, 1.0 - abs(p1yd) / c.balance.standstill_p1yd_free_m)
+            # (u_ff = omega^2 P1yd): the support is brought to rest only when no lean is asked
+            # for, or when the spin that lean drives has made it give way (spin above).
+            hold = max(0.0, 1.0 - abs(p1yd) / c.balance.standstill_p1yd_free_m, spin)
             v_s = (g.l_f_m / g.l_m) * e.v_ry_mps
             lim_x = c.balance.standstill_support_position_max_m
             if abs(v_s) < c.balance.standstill_support_integrate_below_mps:

@@ -1,5 +1,5 @@
 """Controller configurations for ablation tests: the fifth session's controller, with chosen
-additions of the sixth session turned back on (control/README.md, "Additions for riders")."""
+additions of the sixth and seventh sessions turned back on (control/README.md, "Additions for riders")."""
 
 from __future__ import annotations
 
@@ -9,9 +9,15 @@ import math
 from control.config import BalanceConfig, ControlConfig, EnvelopeConfig, ModeConfig
 
 
-def controller_without(clamp_drive: bool = True, yaw_wait: bool = True, roll_brake: bool = True) -> ControlConfig:
-    """The default controller with the named additions taken out (True = taken out)."""
+def controller_without(clamp_drive: bool = True, yaw_wait: bool = True, roll_brake: bool = True,
+                       spin_limit: bool = True) -> ControlConfig:
+    """The default controller with the named additions taken out (True = taken out).
+
+    spin_limit is the seventh session's (a standstill lean request gives way to the spin it drives);
+    with everything taken out this is the fifth session's controller."""
     balance, envelope, mode = BalanceConfig(), EnvelopeConfig(), ModeConfig()
+    if spin_limit:
+        balance = dataclasses.replace(balance, standstill_spin_max_rps=0.0)
     if clamp_drive:
         balance = dataclasses.replace(balance, clamp_drive=False)
     if yaw_wait:
