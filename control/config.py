@@ -205,6 +205,10 @@ class EnvelopeConfig:
     # outrigger angle (0.088 rad -> 0.060 rad): the rest is for transients and noise.
     roll_budget_fraction: float = 0.68
     delta_f_rate_max_rps: float = 0.6  # full grip steer (0.15 rad) in 0.25 s
+    # ... and slower with speed (envelope.delta_f_rate_limit_rps, ours): the steer's rate term
+    # (L_r/L) V_ox delta_f_dot pushes the pendulum like a lean; held to about half a full lean's
+    # d = omega^2 e = 0.096 m/s^2. 0.6 rad/s up to 0.22 m/s, 0.15 rad/s at 0.9 m/s, 0.07 at 2 m/s.
+    steer_rate_accel_max_mps2: float = 0.05
     # Time constant of the disturbance estimate the governor predicts with: 1/K_VEF,
     # the rate at which the VEF itself follows the disturbance.
     disturbance_filter_s: float = 1.0

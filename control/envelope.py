@@ -41,7 +41,9 @@ The design, from that analysis:
    therefore turns exactly as tightly as that share allows at every speed (the
    rest is room for its transient, which MuJoCo shows 1.2-1.4x the steady roll),
    and weight shift keeps priority: it is the main way to turn at speed, as in the paper.
-3. delta_f is rate limited, so the rate term above stays small.
+3. delta_f is rate limited, so the rate term above stays small: at most the steering servo's
+   0.6 rad/s, and slower with speed so that (L_r/L) V_ox delta_f_dot stays within half a full
+   lean's d (a full steer reversal at 0.9 m/s peaked at 0.063 rad with 0.6 rad/s, 0.029 with 0.15).
 """
 
 from __future__ import annotations
@@ -213,7 +215,8 @@ class Envelope:
     def __init__(self, omega_rps: float, l_m: float, l_f_m: float, l_eq_m: float, lambda1: float, lambda2: float,
                  roll_budget_rad: float, front_steer_max_rad: float, delta_f_rate_max_rps: float,
                  disturbance_filter_s: float, min_speed_mps: float, p1yd_rate_max_mps: float,
-                 rear_steer_ss_max_rad: float, steer_budget_share: float = 1.0) -> None:
+                 rear_steer_ss_max_rad: float, steer_budget_share: float = 1.0,
+                 steer_rate_accel_max_mps2: float = math.inf) -> None:
         self.omega, self.l, self.l_f, self.l_eq = omega_rps, l_m, l_f_m, l_eq_m
         self.lambda1, self.lambda2 = lambda1, lambda2
         self.roll_budget_rad = roll_budget_rad
@@ -227,6 +230,7 @@ class Envelope:
         self.p1yd_rate_max_mps = p1yd_rate_max_mps
         self.rear_steer_ss_max_rad = rear_steer_ss_max_rad
         self.steer_budget_share = steer_budget_share  # EnvelopeConfig.steer_budget_share
+        self.steer_rate_accel_max_mps2 = steer_rate_accel_max_mps2  # EnvelopeConfig.steer_rate_accel_max_mps2
         self.reset()
 
     def reset(self) -> None:
@@ -282,6 +286,15 @@ class Envelope:
         """Name `what` in this tick's status (once) as limited by the envelope's additions."""
         if what not in self.status.limited:
             self.status.limited, self.status.limiting = self.status.limited + (what,), True
+
+    def delta_f_rate_limit_rps(self, v_ox_mps: float) -> float:
+        """|delta_f_dot| allowed at this speed: the rate term (L_r/L) V_ox delta_f_dot of the module
+        docstring's W_dot pushes the pendulum like a disturbance d, for as long as the steer moves;
+        it is held to steer_rate_accel_max (ours), within the steering servo's delta_f_rate_max."""
+        push = ((self.l - self.l_f) / self.l) * max(v_ox_mps, 0.0)  # m/s^2 per rad/s of delta_f_dot
+        if push * self.delta_f_rate_max_rps <= self.steer_rate_accel_max_mps2:
+            return self.delta_f_rate_max_rps
+        return self.steer_rate_accel_max_mps2 / push
 
     def steer_allowance_rad(self, v_ox_mps: float) -> float:
         """|delta_f| that alone brings the predicted roll to the budget at this speed (<= the wheel's range)."""
@@ -366,7 +379,7 @@ class Envelope:
         if allowance < rng - 1e-9 and abs(steer) > 1e-3:
             limited.append("steer")  # less than the wheel's range is allowed this way at this speed
         target = steer * allowance
-        step_max = self.delta_f_rate_max_rps * dt_s
+        step_max = self.delta_f_rate_limit_rps(v) * dt_s
         new = self.delta_f_rad + clip(target - self.delta_f_rad, -step_max, step_max)
         new = clip(new, lo, hi)  # the allowed range can shrink faster than the rate limit
         self.delta_f_rate_rps = (new - self.delta_f_rad) / dt_s if dt_s > 0 else 0.0
