@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 from PIL import Image
 
+from control.config import BalanceConfig
 from server.testing import launch_chromium
 from server.testing import Service, events_since, last_event_seq
 
@@ -187,6 +188,33 @@ def test_remote_emulator_moves_p1yd_in_riderless_mode(service, page, artifacts_d
     assert _wait(lambda: abs(service.state()["p1yd_m"] - 0.04) < 0.01, 5), service.state()["p1yd_m"]
     assert _wait(lambda: service.state()["p1y_m"] > 0.015, 5)
     page.screenshot(path=str(artifacts_dir / "dashboard_riderless.png"))
+    page.locator("#pad-zero").click()
+    page.locator("[data-testid=remote-enabled]").uncheck()
+    page.locator("#with-rider").click()
+    assert _wait(lambda: service.state()["rider"]["present"] is True, 15)
+
+
+def test_a_remote_lean_held_at_standstill_spins_the_robot_boundedly_and_the_note_says_so(service, page):
+    """The remote's full lean held at standstill: the robot pirouettes (control/standstill.spin_share),
+    never past the spin limit, and the dashboard names the limit at standstill."""
+    page.locator("#riderless").click()
+    assert _wait(lambda: service.state()["rider"]["present"] is False, 15)
+    page.locator("[data-testid=remote-enabled]").check()
+    box = page.locator("[data-testid=pad]").bounding_box()
+    cx, cy = box["x"] + box["width"] / 2, box["y"] + box["height"] / 2
+    page.mouse.move(cx, cy)
+    page.mouse.down()
+    page.mouse.move(cx + 0.4 * box["width"], cy, steps=4)  # full right: P1yd asked 0.08 m
+    page.mouse.up()
+    note = page.locator("[data-testid=envelope-note]")
+    assert _wait(lambda: note.is_visible() and "limited at standstill" in note.inner_text(), 5)
+    peak_r, t_end = 0.0, time.monotonic() + 12.0
+    while time.monotonic() < t_end:
+        s = service.state()
+        assert s["mode"] == "standstill", s["mode"]
+        peak_r = max(peak_r, abs(s["yaw_rate_rps"]))
+        time.sleep(0.1)
+    assert 0.3 < peak_r < 1.1 * BalanceConfig().standstill_spin_max_rps, peak_r  # it spins, boundedly
     page.locator("#pad-zero").click()
     page.locator("[data-testid=remote-enabled]").uncheck()
     page.locator("#with-rider").click()

@@ -354,7 +354,10 @@ function renderStatus(s) {
   if (limiting) {
     const names = {steer: "steering", lean: "lean response", p1yd: "P1yd", speed: "speed", rear_steer: "rear steer (at its clamp: the drive takes over)"};
     const what = env.limited.map((k) => names[k] || k).join(" and ");
-    $("envelope-text").textContent = `${what} limited at this speed (roll budget ±${env.roll_budget_rad.toFixed(3)} rad, steer ≤ ${env.steer_limit_rad.toFixed(3)} rad)`;
+    // At standstill the only limit is on P1yd: the static roll budget, or the spin a held lean drives.
+    $("envelope-text").textContent = s.mode === "standstill"
+      ? `${what} limited at standstill (roll budget ±${env.roll_budget_rad.toFixed(3)} rad; a lean held here spins the robot, yaw ${fmt(s.yaw_rate_rps, 2, "rad/s")})`
+      : `${what} limited at this speed (roll budget ±${env.roll_budget_rad.toFixed(3)} rad, steer ≤ ${env.steer_limit_rad.toFixed(3)} rad)`;
   }
   $("s-vox").textContent = fmt(s.v_ox_mps, 2, "m/s");
   $("s-dr").textContent = fmt(s.delta_r_rad, 2, "rad");
