@@ -96,7 +96,6 @@ def support_feedback(v_support_mps: float, x_support_m: float, k_v_per_s: float,
     return k_v_per_s * v_support_mps + k_x_per_s2 * x_support_m
 
 
-
 def spin_share(yaw_rate_rps: float, spin_max_rps: float) -> float:
     """How much of a standstill lean request gives way to the spin it drives, 0..1 (ours).
 
