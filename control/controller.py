@@ -399,10 +399,8 @@ class Controller:
             # wheel turned, the sideways-driven rear wheel spins the robot about its front contact.
             # The transition carries no lean request: P1yd returns to 0 while delta_r travels.
             delta_f, p1yd = env.step_standstill(0.0 if mode == TRANSITION else d.p1yd_request_m, dt_s)
-            spin = standstill.spin_share(e.yaw_rate_rps, c.balance.standstill_spin_max_rps)
-            if p1yd * e.v_ry_mps <= 0.0:
-                spin = 0.0  # a lean request that brakes the spin is left alone
-            if spin > 0.0:  # ... one that drives it gives way, and the support feedback comes back
+            spin = standstill.spin_share(e.yaw_rate_rps, p1yd, e.v_ry_mps, c.balance.standstill_spin_max_rps)
+            if spin > 0.0:  # a lean request driving the spin gives way, and the support feedback comes back
                 p1yd = env.p1yd_m = p1yd * (1.0 - spin)
                 env.mark_limited("p1yd")
         else:

@@ -96,16 +96,16 @@ def support_feedback(v_support_mps: float, x_support_m: float, k_v_per_s: float,
     return k_v_per_s * v_support_mps + k_x_per_s2 * x_support_m
 
 
-def spin_share(yaw_rate_rps: float, spin_max_rps: float) -> float:
+def spin_share(yaw_rate_rps: float, p1yd_m: float, v_ry_mps: float, spin_max_rps: float) -> float:
     """How much of a standstill lean request gives way to the spin it drives, 0..1 (ours).
 
     In Eq. (state_eq) P1y = P1yd != 0 is held only by a support that keeps accelerating,
     u = omega^2 P1yd (p1yd_feedforward; Eq. (u_DCM) alone settles at about 2 P1yd, with more).
     At standstill the support is the rear contact driving sideways, so a lean request held one
     way pirouettes the robot about its front contact ever faster: a remote's 0.057 m held for 8 s
-    spun it to 2.8 rad/s and it fell. 0 below half of spin_max, 1 at it. The caller applies it
-    only while the request drives the spin (P1yd V_ry > 0): one that brakes it is left alone.
+    spun it to 2.8 rad/s and it fell. 0 below half of spin_max, 1 at it; 0 whenever the request
+    brakes the spin rather than drives it (P1yd V_ry <= 0). spin_max 0 turns it off.
     """
-    if spin_max_rps <= 0.0:
+    if spin_max_rps <= 0.0 or p1yd_m * v_ry_mps <= 0.0:
         return 0.0
     return min(1.0, max(0.0, 2.0 * abs(yaw_rate_rps) / spin_max_rps - 1.0))

@@ -174,7 +174,8 @@ def test_an_invalid_push_force_shows_the_422_message(service, page):
     assert "422" in err.inner_text() and "2000" in err.inner_text()
 
 
-def test_remote_emulator_moves_p1yd_in_riderless_mode(service, page, artifacts_dir):
+def _remote_pad_to(service, page, share_of_width: float) -> None:
+    """Riderless, the remote enabled, its pad dragged right by share_of_width of the pad (0.4: full)."""
     page.locator("#riderless").click()
     assert _wait(lambda: service.state()["rider"]["present"] is False, 15)
     assert _wait(lambda: "inactive" in (page.locator("#rider-panel").get_attribute("class") or ""), 5)
@@ -183,29 +184,29 @@ def test_remote_emulator_moves_p1yd_in_riderless_mode(service, page, artifacts_d
     cx, cy = box["x"] + box["width"] / 2, box["y"] + box["height"] / 2
     page.mouse.move(cx, cy)
     page.mouse.down()
-    page.mouse.move(cx + 0.25 * box["width"] * 0.8, cy, steps=4)  # half way right: P1yd = +0.04 m
+    page.mouse.move(cx + share_of_width * box["width"], cy, steps=4)
     page.mouse.up()
-    assert _wait(lambda: abs(service.state()["p1yd_m"] - 0.04) < 0.01, 5), service.state()["p1yd_m"]
-    assert _wait(lambda: service.state()["p1y_m"] > 0.015, 5)
-    page.screenshot(path=str(artifacts_dir / "dashboard_riderless.png"))
+
+
+def _remote_off_rider_back(service, page) -> None:
     page.locator("#pad-zero").click()
     page.locator("[data-testid=remote-enabled]").uncheck()
     page.locator("#with-rider").click()
     assert _wait(lambda: service.state()["rider"]["present"] is True, 15)
 
 
+def test_remote_emulator_moves_p1yd_in_riderless_mode(service, page, artifacts_dir):
+    _remote_pad_to(service, page, 0.25 * 0.8)  # half way right: P1yd = +0.04 m
+    assert _wait(lambda: abs(service.state()["p1yd_m"] - 0.04) < 0.01, 5), service.state()["p1yd_m"]
+    assert _wait(lambda: service.state()["p1y_m"] > 0.015, 5)
+    page.screenshot(path=str(artifacts_dir / "dashboard_riderless.png"))
+    _remote_off_rider_back(service, page)
+
+
 def test_a_remote_lean_held_at_standstill_spins_the_robot_boundedly_and_the_note_says_so(service, page):
     """The remote's full lean held at standstill: the robot pirouettes (control/standstill.spin_share),
     never past the spin limit, and the dashboard names the limit at standstill."""
-    page.locator("#riderless").click()
-    assert _wait(lambda: service.state()["rider"]["present"] is False, 15)
-    page.locator("[data-testid=remote-enabled]").check()
-    box = page.locator("[data-testid=pad]").bounding_box()
-    cx, cy = box["x"] + box["width"] / 2, box["y"] + box["height"] / 2
-    page.mouse.move(cx, cy)
-    page.mouse.down()
-    page.mouse.move(cx + 0.4 * box["width"], cy, steps=4)  # full right: P1yd asked 0.08 m
-    page.mouse.up()
+    _remote_pad_to(service, page, 0.4)  # full right: P1yd asked 0.08 m
     note = page.locator("[data-testid=envelope-note]")
     assert _wait(lambda: note.is_visible() and "limited at standstill" in note.inner_text(), 5)
     peak_r, t_end = 0.0, time.monotonic() + 12.0
@@ -215,10 +216,7 @@ def test_a_remote_lean_held_at_standstill_spins_the_robot_boundedly_and_the_note
         peak_r = max(peak_r, abs(s["yaw_rate_rps"]))
         time.sleep(0.1)
     assert 0.3 < peak_r < 1.1 * BalanceConfig().standstill_spin_max_rps, peak_r  # it spins, boundedly
-    page.locator("#pad-zero").click()
-    page.locator("[data-testid=remote-enabled]").uncheck()
-    page.locator("#with-rider").click()
-    assert _wait(lambda: service.state()["rider"]["present"] is True, 15)
+    _remote_off_rider_back(service, page)
 
 
 def test_closing_the_page_while_throttle_is_held_lets_the_watchdog_brake(service, page):

@@ -17,11 +17,17 @@ from twin.twin import Twin
 
 def test_the_spin_share_is_zero_below_half_the_limit_and_whole_at_it():
     lim = 1.2
-    shares = [standstill.spin_share(r, lim) for r in (0.0, 0.3, 0.6, 0.9, 1.2, 2.0, -0.9, -2.0)]
+    driving = dict(p1yd_m=0.05, v_ry_mps=1.0)  # the request pushes the support the way it spins
+    shares = [standstill.spin_share(r, spin_max_rps=lim, **driving) for r in (0.0, 0.3, 0.6, 0.9, 1.2, 2.0, -0.9, -2.0)]
     assert shares[:3] == [0.0, 0.0, 0.0]
     assert shares[3] == pytest.approx(0.5) and shares[6] == pytest.approx(0.5)
     assert shares[4:6] == [1.0, 1.0] and shares[7] == 1.0
-    assert standstill.spin_share(5.0, 0.0) == 0.0  # 0 turns the addition off
+    assert standstill.spin_share(5.0, spin_max_rps=0.0, **driving) == 0.0  # 0 turns the addition off
+
+
+def test_a_lean_request_that_brakes_the_spin_is_left_alone():
+    assert standstill.spin_share(2.0, p1yd_m=0.05, v_ry_mps=-1.0, spin_max_rps=1.2) == 0.0
+    assert standstill.spin_share(2.0, p1yd_m=0.0, v_ry_mps=1.0, spin_max_rps=1.2) == 0.0
 
 
 def _hold_remote_lean(p1yd_m: float, seconds: float, control=None) -> tuple[float, str, float]:
