@@ -231,6 +231,14 @@ class EnvelopeConfig:
     roll_brake_from_share: float = 1.0
     roll_brake_full_share: float = 1.3
     roll_brake_above_mps: float = 0.6
+    # A held disturbance (a lean, a slope) may use this share of the budget at the speed limit
+    # (Envelope.speed_allowance_mps, ours); the rest is room for the lean to be reversed, the
+    # aggressive rider's habit: a full lean flipped to the other side at the limit is a step of
+    # twice the lean. Full throttle, a full lean held 4 s and flipped (tests/test_lean_room.py):
+    # peak |phi_b| 0.089 rad and 7 outrigger contacts with 0.8 (the held lean at 1.68 m/s), 0.088
+    # with 0.6, 0.084 with 0.45, 0.064 with 0.35 (at 0.80 m/s). A third of a full lean still allows
+    # 1.96 m/s, two thirds 1.31 m/s (docs/ROBUSTNESS.md, eighth session).
+    held_disturbance_share: float = 0.35
     p1yd_rate_max_mps: float = 0.25  # the remote's P1yd: full range (0.065 m) in 0.26 s
     # Feed delta_f into the observer's model (Eq. (V_by_DOB)), so the VEF does not
     # amplify the rider's own steering (False: the paper's footnote read literally).
@@ -303,7 +311,10 @@ class ModeConfig:
     # its front contact at 1.3 rad/s (the DCM law balances that spin); a start then turns that
     # wheel speed into forward speed at once and the spin's centripetal pull r^2 L_r (1 m/s^2,
     # ten full leans) threw the robot over. r^2 L_r below a full lean's 0.096 m/s^2: r < 0.4 rad/s.
-    start_yaw_rate_max_rps: float = 0.4
+    # That bounds the spin at standstill; once rolling, the spin's pull is V_ox r, and the start
+    # hands over at 0.4-0.5 m/s: V_ox r below a full lean there needs r < 0.2 rad/s (eighth
+    # session: with 0.4 a start at 0.27 rad/s reached locomotion with the rear steer at its clamp).
+    start_yaw_rate_max_rps: float = 0.2
     transition_goal_gain_per_s: float = 1.5  # weak pull of delta_r toward the mode's goal angle
     stop_brake_gain_nm_per_mps: float = 120.0
     standstill_steer_tolerance_rad: float = 0.03

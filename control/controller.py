@@ -129,6 +129,7 @@ class Controller:
             rear_steer_ss_max_rad=e.rear_steer_ss_max_rad,
             steer_budget_share=e.steer_budget_share,
             steer_rate_accel_max_mps2=e.steer_rate_accel_max_mps2,
+            held_disturbance_share=e.held_disturbance_share,
         )
         if config.attitude_source not in ("imu", "estimator"):
             raise ValueError(f"attitude_source must be 'imu' or 'estimator', got {config.attitude_source!r}")

@@ -216,7 +216,7 @@ class Envelope:
                  roll_budget_rad: float, front_steer_max_rad: float, delta_f_rate_max_rps: float,
                  disturbance_filter_s: float, min_speed_mps: float, p1yd_rate_max_mps: float,
                  rear_steer_ss_max_rad: float, steer_budget_share: float = 1.0,
-                 steer_rate_accel_max_mps2: float = math.inf) -> None:
+                 steer_rate_accel_max_mps2: float = math.inf, held_disturbance_share: float = 0.8) -> None:
         self.omega, self.l, self.l_f, self.l_eq = omega_rps, l_m, l_f_m, l_eq_m
         self.lambda1, self.lambda2 = lambda1, lambda2
         self.roll_budget_rad = roll_budget_rad
@@ -231,6 +231,7 @@ class Envelope:
         self.rear_steer_ss_max_rad = rear_steer_ss_max_rad
         self.steer_budget_share = steer_budget_share  # EnvelopeConfig.steer_budget_share
         self.steer_rate_accel_max_mps2 = steer_rate_accel_max_mps2  # EnvelopeConfig.steer_rate_accel_max_mps2
+        self.held_disturbance_share = held_disturbance_share  # EnvelopeConfig.held_disturbance_share
         self.reset()
 
     def reset(self) -> None:
@@ -257,16 +258,19 @@ class Envelope:
         self.p1yd_m += clip(p1yd_m - self.p1yd_m, -step, step)
         return self.p1yd_m
 
-    def speed_allowance_mps(self, v_max_mps: float, share: float = 0.8) -> float:
+    def speed_allowance_mps(self, v_max_mps: float, share: float | None = None) -> float:
         """The highest speed (<= v_max) at which the slow disturbance alone (a held lean, a slope)
-        uses at most `share` of the roll budget: the loop's response to it grows steeply with
-        V_ox (Eq. (K_P)'s 1/(L_f omega - V_ox)), so a held full lean at top speed is slowed down.
+        uses at most `share` of the roll budget (held_disturbance_share unless given): the loop's
+        response to it grows steeply with V_ox (Eq. (K_P)'s 1/(L_f omega - V_ox)), so a held full
+        lean at top speed is slowed down. The share leaves room for the lean to be reversed.
 
         Closed form: |P1y| = c d / |det| with c = (omega-l1)(omega-l2) L_f/(L_f omega - V) + K_ry.
         """
         d = abs(self.d_slow_mps2)
         if d < 1e-9:
             return v_max_mps
+        if share is None:
+            share = self.held_disturbance_share
         w, l1, l2 = self.omega, self.lambda1, self.lambda2
         c_max = share * self.p1y_limit_m * abs(w * l1 * l2) / d
         k_ry = l1 + l2 - w

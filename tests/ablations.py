@@ -1,5 +1,5 @@
 """Controller configurations for ablation tests: the fifth session's controller, with chosen
-additions of the sixth and seventh sessions turned back on (control/README.md, "Additions for riders")."""
+additions of the sixth, seventh and eighth sessions turned back on (control/README.md, "Additions for riders")."""
 
 from __future__ import annotations
 
@@ -10,13 +10,20 @@ from control.config import BalanceConfig, ControlConfig, EnvelopeConfig, ModeCon
 
 
 def controller_without(clamp_drive: bool = True, yaw_wait: bool = True, roll_brake: bool = True,
-                       spin_limit: bool = True, steer_rate: bool = True) -> ControlConfig:
+                       spin_limit: bool = True, steer_rate: bool = True, lean_room: bool = True,
+                       still_start: bool = True) -> ControlConfig:
     """The default controller with the named additions taken out (True = taken out).
 
     spin_limit and steer_rate are the seventh session's (a standstill lean request gives way to the
-    spin it drives; the front steer slows with speed); with everything taken out this is the fifth
-    session's controller."""
+    spin it drives; the front steer slows with speed); lean_room and still_start the eighth's (a
+    held lean may use 0.35 of the roll budget at the speed limit, not 0.8; a start waits for the
+    spin to fall below 0.2 rad/s, not the sixth session's 0.4). With everything taken out this is
+    the fifth session's controller."""
     balance, envelope, mode = BalanceConfig(), EnvelopeConfig(), ModeConfig()
+    if lean_room:
+        envelope = dataclasses.replace(envelope, held_disturbance_share=0.8)
+    if still_start:
+        mode = dataclasses.replace(mode, start_yaw_rate_max_rps=0.4)
     if spin_limit:
         balance = dataclasses.replace(balance, standstill_spin_max_rps=0.0)
     if steer_rate:

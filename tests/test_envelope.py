@@ -55,7 +55,7 @@ def envelope():
     return Envelope(G.omega_rps, G.l_m, G.l_f_m, G.l_eq_m, B.lambda1, B.lambda2, e.roll_budget_fraction * G.outrigger_rad,
                     ControlConfig().drive.front_steer_max_rad, e.delta_f_rate_max_rps, e.disturbance_filter_s,
                     ControlConfig().mode.locomotion_on_speed_mps, e.p1yd_rate_max_mps, e.rear_steer_ss_max_rad,
-                    e.steer_budget_share)
+                    e.steer_budget_share, held_disturbance_share=e.held_disturbance_share)
 
 
 @pytest.mark.parametrize("v", (1.5, 1.8, 2.0))
@@ -136,9 +136,10 @@ def test_the_speed_allowance_is_where_the_held_disturbance_uses_its_share_of_the
     env.d_slow_mps2 = d
     v = env.speed_allowance_mps(2.2)
     resp = abs(steady_state(G.omega_rps, v, G.l_m, G.l_f_m, B.lambda1, B.lambda2, d_mps2=d).p1y_m)
+    share = ControlConfig().envelope.held_disturbance_share
     if env.min_speed_mps < v < 2.2:
-        assert resp == pytest.approx(0.8 * env.p1y_limit_m, rel=1e-6)
+        assert resp == pytest.approx(share * env.p1y_limit_m, rel=1e-6)
     elif v == 2.2:
-        assert resp <= 0.8 * env.p1y_limit_m
+        assert resp <= share * env.p1y_limit_m
     else:  # more than even a crawl can take: the allowance bottoms out at the locomotion law's lowest speed
-        assert v == env.min_speed_mps and resp >= 0.8 * env.p1y_limit_m
+        assert v == env.min_speed_mps and resp >= share * env.p1y_limit_m

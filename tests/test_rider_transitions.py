@@ -128,3 +128,18 @@ def test_a_start_waits_for_a_spinning_standstill_to_slow_down():
     assert fell["capsized"] and 16.0 < fell["fallen_t"] < 17.0
     waited = run_ride("aggressive", seed, 20.0, keep_trace="never", control=controller_without(yaw_wait=False))
     assert not waited["capsized"]
+
+
+def test_a_start_waits_until_the_spins_pull_at_the_handover_is_below_a_full_lean():
+    """Campaign ride aggressive #9 (eighth session): full throttle and full steer 1.4 s into the ride,
+    the robot still turning at 0.27 rad/s from the first lean. The start waited only for 0.4 rad/s
+    (r^2 L_r): it handed over to locomotion at 0.44 m/s with the rear steer at 0.89 rad, the spin's
+    pull V_ox r (0.15 m/s^2, more than a full lean's 0.096) threw the body outward, the steer met
+    its clamp and the robot capsized. Waiting for 0.2 rad/s (0.096 / 0.5 m/s) it starts 1.5 s later
+    and rides the first 8 s without touching an outrigger."""
+    seed = ride_seed("aggressive", 9)
+    early = run_ride("aggressive", seed, 8.0, keep_trace="never", control=controller_without(
+        clamp_drive=False, yaw_wait=False, roll_brake=False, spin_limit=False, steer_rate=False, lean_room=False))
+    assert early["capsized"] and early["first_contact_t"] < 3.0
+    now = run_ride("aggressive", seed, 8.0, keep_trace="never")
+    assert not now["capsized"] and now["first_contact_t"] is None
