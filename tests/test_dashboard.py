@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 from PIL import Image
 
-from control.config import BalanceConfig
+from control.config import BalanceConfig, ModeConfig
 from server.testing import launch_chromium
 from server.testing import Service, events_since, last_event_seq
 
@@ -217,6 +217,35 @@ def test_a_remote_lean_held_at_standstill_spins_the_robot_boundedly_and_the_note
         time.sleep(0.1)
     assert 0.3 < peak_r < 1.1 * BalanceConfig().standstill_spin_max_rps, peak_r  # it spins, boundedly
     _remote_off_rider_back(service, page)
+
+
+def test_a_start_asked_while_a_held_lean_spins_the_robot_waits_and_the_dashboard_says_why(service, page):
+    """At standstill the paper's robot moves toward a held lean (Sec. IV-A), pirouetting about its
+    front contact; a start waits until that turn has slowed below ModeConfig.start_yaw_rate_max_rps
+    (control/mode.py). The dashboard says why, instead of leaving the rider at a robot that ignores
+    the throttle; let go of the lean and it starts."""
+    assert _wait(lambda: service.state()["mode"] == "standstill", 15)
+    page.locator("[data-testid=lean]").fill("0.3")
+    lim = ModeConfig().start_yaw_rate_max_rps
+    assert _wait(lambda: abs(service.state()["yaw_rate_rps"]) > 1.1 * lim, 10), service.state()["yaw_rate_rps"]
+    note = page.locator("[data-testid=start-wait-note]")
+    page.locator(".panel.howto h2").click()  # focus our page for the keyboard
+    page.keyboard.down("ArrowUp")
+    try:
+        assert _wait(lambda: note.is_visible() and "still turning" in note.inner_text(), 3)
+        s = service.state()
+        assert s["mode"] == "standstill" and s["start_wait"] == "spin" and s["rider"]["throttle"] > 0.05
+        page.locator("#lean-zero").click()
+        assert _wait(lambda: service.state()["mode"] in ("transition", "locomotion"), 20), service.state()["start_wait"]
+        assert _wait(lambda: note.is_hidden(), 3)
+    finally:
+        page.keyboard.up("ArrowUp")
+    page.locator(".panel.howto h2").click()
+    page.keyboard.down("ArrowDown")  # brake back to standstill for the tests after this one
+    try:
+        assert _wait(lambda: service.state()["mode"] == "standstill", 20)
+    finally:
+        page.keyboard.up("ArrowDown")
 
 
 def test_closing_the_page_while_throttle_is_held_lets_the_watchdog_brake(service, page):

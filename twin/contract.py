@@ -21,7 +21,7 @@ from control.config import LIMBS, LOCOMOTION_LAWS
 from control.mode import MODES
 from twin.commands import EmptyCommand, PushCommand, RemoteCommand, ResetCommand, RiderCommand, SupportCommand
 
-STATE_SCHEMA_VERSION = 7  # 2: envelope, fallen, mode 'fallen'; 3: v_ox_est_mps; 4: gains; 5: replay; 6: law; 7: roll_est_rad
+STATE_SCHEMA_VERSION = 8  # 2: envelope, fallen, mode 'fallen'; 3: v_ox_est_mps; 4: gains; 5: replay; 6: law; 7: roll_est_rad; 8: start_wait
 
 
 class _Part(BaseModel):
@@ -86,10 +86,14 @@ class Base(_Part):
 class State(_Part):
     """`koraidon/state`: SI units in the names; x forward, y left, z up; roll positive about +x."""
 
-    schema_: Literal[7] = Field(alias="schema")
+    schema_: Literal[8] = Field(alias="schema")
     t: float = Field(description="simulated time, s")
     seq: int
     mode: Literal[MODES]  # type: ignore[valid-type]
+    start_wait: Literal["spin", "lean", "feet"] | None = Field(
+        description="why a start that is asked for waits in standstill: the robot still turning (yaw rate at or above "
+                    "ModeConfig.start_yaw_rate_max_rps), not yet upright (|P1y| or the DCM at or above start_dcm_max_m), "
+                    "or the limbs still on the ground after the support posture; null when nothing waits")
     gait: Literal["stop", "trot", "gallop"]
     roll_rad: float
     roll_est_rad: float | None = Field(

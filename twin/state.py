@@ -26,6 +26,7 @@ def build_state(tw) -> dict:
         "t": truth["t"],
         "seq": int(tw.seq),
         "mode": t["mode"],
+        "start_wait": t["start_wait"],
         "gait": t["gait"],
         "roll_rad": truth["roll_rad"],
         "roll_est_rad": t["roll_est_rad"],

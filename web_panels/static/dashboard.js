@@ -359,6 +359,16 @@ function renderStatus(s) {
       ? `${what} limited at standstill (roll budget ±${env.roll_budget_rad.toFixed(3)} rad; a lean held here spins the robot, yaw ${fmt(s.yaw_rate_rps, 2, "rad/s")})`
       : `${what} limited at this speed (roll budget ±${env.roll_budget_rad.toFixed(3)} rad, steer ≤ ${env.steer_limit_rad.toFixed(3)} rad)`;
   }
+  // A start asked for at standstill waits for the robot to be still and upright (control/mode.py).
+  const wait = s.start_wait;
+  $("start-wait-note").hidden = !wait;
+  if (wait) {
+    $("start-wait-text").textContent = {
+      spin: `start waits: the robot is still turning (yaw ${fmt(s.yaw_rate_rps, 2, "rad/s")}); it goes once the turn has slowed`,
+      lean: `start waits: not yet upright (P1y ${fmt(s.p1y_m, 3, "m")}); sit upright and it goes`,
+      feet: "start waits: the legs are still coming up from the support posture",
+    }[wait] || `start waits (${wait})`;
+  }
   $("s-vox").textContent = fmt(s.v_ox_mps, 2, "m/s");
   $("s-dr").textContent = fmt(s.delta_r_rad, 2, "rad");
   $("s-roll").textContent = fmt(s.roll_rad, 4, "rad");
