@@ -167,7 +167,6 @@ class Controller:
         self.prev_wheel_rps: float | None = None
         self.wheel_accel_rps2 = 0.0
         self.at_clamp = False  # the rear steer at its clamp with the law pushing into it (this tick)
-        self.start_wait: str | None = None  # why a start asked for waits in standstill (Controller._mode)
         self._alpha_dt, self._alpha = None, 0.0
         self.limb_clock_s = 0.0
         self.limb_elapsed_s = 0.0
@@ -253,13 +252,8 @@ class Controller:
         lim = self.config.mode.start_dcm_max_m
         upright = abs(e.p1y_m) < lim and abs(e.p1y_m + e.p1y_dot_mps / self.geometry.omega_rps) < lim
         still = abs(e.yaw_rate_rps) < self.config.mode.start_yaw_rate_max_rps
-        feet_down = self.support_blend > 0.02
         mode = self.modes.update(d.wants_motion, e.v_ox_mps, e.delta_r_rad, support_requested,
-                                 feet_down=feet_down, fallen=fallen, balanced=upright and still)
-        # Why a start that is asked for waits (the state's `start_wait`, for the dashboard).
-        self.start_wait = None
-        if mode == STANDSTILL and d.wants_motion and not support_requested:
-            self.start_wait = "feet" if feet_down else "spin" if not still else "lean" if not upright else None
+                                 feet_down=self.support_blend > 0.02, fallen=fallen, upright=upright, still=still)
         if mode == FALLEN:
             return mode
         if mode not in (STANDSTILL, SUPPORT):
@@ -553,7 +547,7 @@ class Controller:
         out = self.t
         out.update(
             mode=self.mode,
-            start_wait=self.start_wait,
+            start_wait=self.modes.start_wait,
             gait=self.cpg.gait,
             roll_est_rad=self.roll_est_rad,
             theta_cpg_rad=self.cpg.theta_cpg_rad,

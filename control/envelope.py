@@ -216,7 +216,7 @@ class Envelope:
                  roll_budget_rad: float, front_steer_max_rad: float, delta_f_rate_max_rps: float,
                  disturbance_filter_s: float, min_speed_mps: float, p1yd_rate_max_mps: float,
                  rear_steer_ss_max_rad: float, steer_budget_share: float = 1.0,
-                 steer_rate_accel_max_mps2: float = math.inf, held_disturbance_share: float = 0.8) -> None:
+                 steer_rate_accel_max_mps2: float = math.inf, *, held_disturbance_share: float) -> None:
         self.omega, self.l, self.l_f, self.l_eq = omega_rps, l_m, l_f_m, l_eq_m
         self.lambda1, self.lambda2 = lambda1, lambda2
         self.roll_budget_rad = roll_budget_rad
@@ -258,9 +258,9 @@ class Envelope:
         self.p1yd_m += clip(p1yd_m - self.p1yd_m, -step, step)
         return self.p1yd_m
 
-    def speed_allowance_mps(self, v_max_mps: float, share: float | None = None) -> float:
+    def speed_allowance_mps(self, v_max_mps: float) -> float:
         """The highest speed (<= v_max) at which the slow disturbance alone (a held lean, a slope)
-        uses at most `share` of the roll budget (held_disturbance_share unless given): the loop's
+        uses at most held_disturbance_share of the roll budget: the loop's
         response to it grows steeply with V_ox (Eq. (K_P)'s 1/(L_f omega - V_ox)), so a held full
         lean at top speed is slowed down. The share leaves room for the lean to be reversed.
 
@@ -269,10 +269,8 @@ class Envelope:
         d = abs(self.d_slow_mps2)
         if d < 1e-9:
             return v_max_mps
-        if share is None:
-            share = self.held_disturbance_share
         w, l1, l2 = self.omega, self.lambda1, self.lambda2
-        c_max = share * self.p1y_limit_m * abs(w * l1 * l2) / d
+        c_max = self.held_disturbance_share * self.p1y_limit_m * abs(w * l1 * l2) / d
         k_ry = l1 + l2 - w
         a = (w - l1) * (w - l2) * self.l_f
         if c_max - k_ry <= 0.0:

@@ -43,6 +43,7 @@ class ModeMachine:
         self.mode = STANDSTILL
         self.direction = "none"  # "start" | "stop" while in transition
         self.standstill_sign = 1.0 if standstill_sign >= 0 else -1.0
+        self.start_wait: str | None = None  # why a start asked for waits in standstill ("feet", "spin", "lean")
 
     def locomotion_law_allowed(self, v_ox_mps: float, delta_r_rad: float) -> bool:
         """The guard of the locomotion law: rolling forward fast enough, rear wheel near straight."""
@@ -62,21 +63,26 @@ class ModeMachine:
 
     def update(
         self, wants_motion: bool, v_ox_mps: float, delta_r_rad: float, support_requested: bool = False, feet_down: bool = False,
-        fallen: bool = False, balanced: bool = True,
+        fallen: bool = False, upright: bool = True, still: bool = True,
     ) -> str:
         """Advance the machine. `feet_down`: the limbs are still (partly) on the ground after the
         support posture; no start until they are up, or the wheel would drive against their grip.
         `fallen`: has_fallen() of this tick; the fallen mode is left only by a reset.
-        `balanced`: the standstill DCM is near rest (ModeConfig.start_dcm_max_m); a start waits for it."""
+        `upright`: the standstill DCM is near rest (ModeConfig.start_dcm_max_m); `still`: the yaw
+        rate is below ModeConfig.start_yaw_rate_max_rps. A start waits for both, and `start_wait`
+        says which it waits for (the state's `start_wait`, shown by the dashboard)."""
         c = self.config
         m = self.mode
+        self.start_wait = None
         if m == FALLEN or fallen:
             m, self.direction = FALLEN, "none"
         elif m == STANDSTILL:
             if support_requested:
                 m = SUPPORT
-            elif wants_motion and not feet_down and balanced:
-                m, self.direction = TRANSITION, "start"
+            elif wants_motion:
+                self.start_wait = "feet" if feet_down else "spin" if not still else "lean" if not upright else None
+                if self.start_wait is None:
+                    m, self.direction = TRANSITION, "start"
         elif m == SUPPORT:
             if not support_requested:
                 m = STANDSTILL
