@@ -35,6 +35,12 @@ onmessage = (e) => {
 };
 
 setInterval(() => {
-  for (const [kind, final] of once.splice(0)) post(kind, final.path, final.body);
+  // A one-shot waits while its kind has a request in flight: post() would drop it, and the
+  // neutral command on release is the one that must arrive (a slow POST under load lost it).
+  once = once.filter(([kind, final]) => {
+    if (inflight[kind]) return true;
+    post(kind, final.path, final.body);
+    return false;
+  });
   for (const kind of ["rider", "remote"]) if (current[kind]) post(kind, current[kind].path, current[kind].body);
 }, 1000 / HZ);
