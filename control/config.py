@@ -315,6 +315,12 @@ class ModeConfig:
     # hands over at 0.4-0.5 m/s: V_ox r below a full lean there needs r < 0.2 rad/s (eighth
     # session: with 0.4 a start at 0.27 rad/s reached locomotion with the rear steer at its clamp).
     start_yaw_rate_max_rps: float = 0.2
+    # ... and a start from inside a transition waits the same (ours, ninth session): going again
+    # during a stop, and a stall in locomotion (on an outrigger, the lifted rear wheel reads as
+    # one), bypassed the wait; all five capsizes of the eighth session's campaign started that way,
+    # on an outrigger or spinning. Not upright or not still, a stall is a stop; a stop asked to go
+    # again goes on to standstill. False: the eighth session's machine (ablations).
+    restart_waits: bool = True
     transition_goal_gain_per_s: float = 1.5  # weak pull of delta_r toward the mode's goal angle
     stop_brake_gain_nm_per_mps: float = 120.0
     standstill_steer_tolerance_rad: float = 0.03

@@ -3,7 +3,8 @@
     standstill --(motion requested)--> transition(start) --(V_ox and |delta_r| in range)--> locomotion
     transition (either direction) --(V_ox >= 0.2 m/s, |delta_r| <= 0.6 rad)--> locomotion
     locomotion --(no drive, V_ox low)--> transition(stop) --(|delta_r| = pi/2)--> standstill
-    locomotion --(drive, but V_ox < 0.08 m/s: stalled)--> transition(start)
+    locomotion --(drive, but V_ox < 0.08 m/s: stalled)--> transition(start), or (stop) until upright and still
+    transition(stop) --(motion requested, upright and still)--> transition(start)
     standstill <--(support requested / released)--> support
     any --(|phi_b| >= 0.25 rad, or past the outriggers and still rolling over)--> fallen (until reset)
 
@@ -80,7 +81,7 @@ class ModeMachine:
             if support_requested:
                 m = SUPPORT
             elif wants_motion:
-                self.start_wait = "feet" if feet_down else "spin" if not still else "lean" if not upright else None
+                self.start_wait = "feet" if feet_down else self._wait(upright, still)
                 if self.start_wait is None:
                     m, self.direction = TRANSITION, "start"
         elif m == SUPPORT:
@@ -94,7 +95,10 @@ class ModeMachine:
             if not wants_motion and v_ox_mps < c.locomotion_off_speed_mps:
                 self.direction = "stop"
         elif m == TRANSITION and self.direction == "stop":
-            if wants_motion:
+            # Going again before the stop has ended waits as a start from standstill does (ours);
+            # a stop that reaches standstill while its start waits ends there all the same.
+            self.start_wait = self._wait(upright, still) if wants_motion and c.restart_waits else None
+            if wants_motion and self.start_wait is None:
                 self.direction = "start"
             elif abs(delta_r_rad) >= HALF_PI - c.standstill_steer_tolerance_rad:
                 m, self.direction = STANDSTILL, "none"
@@ -105,9 +109,17 @@ class ModeMachine:
             elif v_ox_mps < c.locomotion_stall_speed_mps:
                 # Stalled (or rolling backward) with the throttle on: the steering law has no
                 # authority; the transition's torque law takes over until the robot rolls again.
-                m, self.direction = TRANSITION, "start"
+                # Not upright or still spinning (often: on an outrigger, the lifted rear wheel
+                # read as a stall), it is a stop (ours): the start waits as from standstill.
+                m = TRANSITION
+                ready = not c.restart_waits or self._wait(upright, still) is None
+                self.direction = "start" if ready else "stop"
         self.mode = m
         return m
+
+    @staticmethod
+    def _wait(upright: bool, still: bool) -> str | None:
+        return "spin" if not still else "lean" if not upright else None
 
     def standstill_goal(self, delta_r_rad: float) -> float:
         """delta_r to hold or reach: +-pi/2, on the side the wheel is on (or was held at)."""

@@ -148,3 +148,35 @@ def test_no_start_while_the_feet_are_still_down_after_the_support_posture():
     m = ModeMachine(ModeConfig())
     assert m.update(True, 0.0, HALF_PI, feet_down=True) == STANDSTILL
     assert m.update(True, 0.0, HALF_PI, feet_down=False) == TRANSITION
+
+
+def _in_locomotion() -> ModeMachine:
+    m = ModeMachine(ModeConfig())
+    m.update(True, 0.0, HALF_PI)
+    m.update(True, 0.5, 0.2)
+    assert m.mode == LOCOMOTION
+    return m
+
+
+def test_going_again_during_a_stop_waits_for_an_upright_still_robot_as_a_start_from_standstill():
+    m = _in_locomotion()
+    m.update(False, 0.1, 0.3)
+    assert m.mode == TRANSITION and m.direction == "stop"
+    assert m.update(True, 0.05, 0.8, upright=False) == TRANSITION and m.direction == "stop" and m.start_wait == "lean"
+    assert m.update(True, 0.0, 1.0, still=False) == TRANSITION and m.direction == "stop" and m.start_wait == "spin"
+    # The stop ends in standstill while its start waits, and the start goes from there once upright.
+    assert m.update(True, 0.0, HALF_PI - 0.01, upright=False) == STANDSTILL
+    assert m.update(True, 0.0, HALF_PI, upright=False) == STANDSTILL and m.start_wait == "lean"
+    assert m.update(True, 0.0, HALF_PI) == TRANSITION and m.direction == "start" and m.start_wait is None
+
+
+def test_going_again_during_a_stop_upright_and_still_starts_at_once():
+    m = _in_locomotion()
+    m.update(False, 0.1, 0.3)
+    assert m.update(True, 0.05, 0.8) == TRANSITION and m.direction == "start"
+
+
+@pytest.mark.parametrize("upright,still,direction", [(True, True, "start"), (False, True, "stop"), (True, False, "stop")])
+def test_a_stall_in_locomotion_is_a_start_only_upright_and_still(upright, still, direction):
+    m = _in_locomotion()
+    assert m.update(True, 0.05, 0.85, upright=upright, still=still) == TRANSITION and m.direction == direction

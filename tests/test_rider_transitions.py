@@ -143,3 +143,19 @@ def test_a_start_waits_until_the_spins_pull_at_the_handover_is_below_a_full_lean
     assert early["capsized"] and early["first_contact_t"] < 3.0
     now = run_ride("aggressive", seed, 8.0, keep_trace="never")
     assert not now["capsized"] and now["first_contact_t"] is None
+
+
+def test_a_start_from_inside_a_transition_waits_as_a_start_from_standstill_does():
+    """Campaign ride aggressive #131 (eighth session's capsize, at 38.07 s): a hard stop at a crawl
+    rolled the robot onto its outrigger; full throttle came back while the stop still swept the rear
+    wheel, and the start went at once (the wait held only a start from standstill), spinning at
+    0.35 rad/s with the wheel at 1.5 rad; on the outrigger the lifted rear wheel then read as a stall
+    every other tick and the mode flipped between locomotion and the transition until the robot
+    rolled over. With a restart that waits like a start from standstill the ride goes on."""
+    seed = ride_seed("aggressive", 131)
+    fell = run_ride("aggressive", seed, 39.0, keep_trace="never", control=controller_without(
+        clamp_drive=False, yaw_wait=False, roll_brake=False, spin_limit=False, steer_rate=False, lean_room=False,
+        still_start=False))
+    assert fell["capsized"] and fell["fallen_t"] == pytest.approx(38.07, abs=0.01)
+    now = run_ride("aggressive", seed, 45.0, keep_trace="never")
+    assert not now["capsized"]
