@@ -165,13 +165,7 @@ class BalanceConfig:
     steer_rate_max_rps: float = 6.0
     # Share of that rate the drive's own push on V_ry may use (locomotion.feasible_forward_accel, ours).
     drive_steer_rate_share: float = 0.5
-    # The locomotion law's rear-steer clamp (ours; the wheel itself turns to +-pi/2). 0.9 until the
-    # ninth session: a start with a lean held hands over at 0.4-0.5 m/s with the wheel near 0.9 rad
-    # (the transition's vectoring swings it there to catch the lean), and a held full lean needs
-    # about 0.65 rad at 0.45 m/s in steady state (tan delta_r = L d / V^2), so the law sat at the
-    # clamp and the robot rolled onto an outrigger. 1.1 (cos 0.45) leaves the law room; 1.0 and
-    # 1.25 did less (docs/ROBUSTNESS.md, ninth session).
-    locomotion_steer_max_rad: float = 1.1
+    locomotion_steer_max_rad: float = 0.9
     # Ours (Controller._with_clamp_drive): with the rear steer at that clamp and the law asking for
     # more, the drive takes over. At a crawl it delivers Eq. (u_run)'s V_ry_dot
     # (locomotion.clamp_drive_torque) instead of the rider's torque; faster it brakes at least as a
@@ -218,8 +212,8 @@ class EnvelopeConfig:
     # Time constant of the disturbance estimate the governor predicts with: 1/K_VEF,
     # the rate at which the VEF itself follows the disturbance.
     disturbance_filter_s: float = 1.0
-    # The steady rear steer the governor allows, the rest of the locomotion law's clamp (1.1 rad)
-    # for transients (cos 0.6 = 0.83: the steering law stays well-conditioned).
+    # The steady rear steer the governor allows: 2/3 of the locomotion law's 0.9 rad clamp,
+    # the rest for transients (cos 0.6 = 0.83: the steering law stays well-conditioned).
     rear_steer_ss_max_rad: float = 0.6
     # The rider's (and the remote's) steer may bring the predicted steady roll to this share of the
     # budget (0.75 x 0.060 = 0.045 rad). A full-steer step overshoots its steady roll in MuJoCo by
@@ -299,10 +293,9 @@ class ModeConfig:
     throttle_start: float = 0.05  # throttle that starts the standstill -> locomotion transition
     locomotion_on_speed_mps: float = 0.2  # enter the locomotion law above this
     locomotion_on_steer_rad: float = 0.6  # ... and with |delta_r| below this (cos 0.83: the law is well-conditioned)
-    # ... or (ours, issue 15) above this speed with |delta_r| up to 0.9 rad (the locomotion clamp until
-    # the ninth session; kept when the clamp went to 1.1): a transition that rolls fast with the wheel
-    # turned runs away (each turn throws the mass outward, the DCM law turns the wheel further), and
-    # only the steering law models that coupling.
+    # ... or (ours, issue 15) above this speed with |delta_r| up to the locomotion clamp: a transition
+    # that rolls fast with the wheel turned runs away (each turn throws the mass outward, the DCM law
+    # turns the wheel further), and only the steering law models that coupling.
     locomotion_on_fast_speed_mps: float = 0.4
     locomotion_on_fast_steer_rad: float = 0.9
     locomotion_off_speed_mps: float = 0.15  # below this with no throttle: go back to standstill

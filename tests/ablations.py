@@ -11,23 +11,20 @@ from control.config import BalanceConfig, ControlConfig, EnvelopeConfig, ModeCon
 
 def controller_without(clamp_drive: bool = True, yaw_wait: bool = True, roll_brake: bool = True,
                        spin_limit: bool = True, steer_rate: bool = True, lean_room: bool = True,
-                       still_start: bool = True, restart_wait: bool = True, wide_clamp: bool = True) -> ControlConfig:
+                       still_start: bool = True, restart_wait: bool = True) -> ControlConfig:
     """The default controller with the named additions taken out (True = taken out).
 
     spin_limit and steer_rate are the seventh session's (a standstill lean request gives way to the
     spin it drives; the front steer slows with speed); lean_room and still_start the eighth's (a
     held lean may use 0.35 of the roll budget at the speed limit, not 0.8; a start waits for the
     spin to fall below 0.2 rad/s, not the sixth session's 0.4). With everything taken out this is
-    the fifth session's controller. restart_wait and wide_clamp are the ninth's (a start from inside
-    a transition, a stop asked to go again or a stall, waits as a start from standstill does; the
-    locomotion law's rear-steer clamp at 1.1 rad, not 0.9)."""
+    the fifth session's controller. restart_wait is the ninth's (a start from inside a transition,
+    a stop asked to go again or a stall, waits as a start from standstill does)."""
     balance, envelope, mode = BalanceConfig(), EnvelopeConfig(), ModeConfig()
     if lean_room:
         envelope = dataclasses.replace(envelope, held_disturbance_share=0.8)
     if still_start:
         mode = dataclasses.replace(mode, start_yaw_rate_max_rps=0.4)
-    if wide_clamp:
-        balance = dataclasses.replace(balance, locomotion_steer_max_rad=0.9)
     if restart_wait:
         mode = dataclasses.replace(mode, restart_waits=False)
     if spin_limit:

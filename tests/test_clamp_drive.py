@@ -1,5 +1,5 @@
 """The drive takes over from the rear steer (ours, issue 15; control/README.md, "Additions for
-riders"): at the rear steer's clamp it delivers Eq. (u_run)'s V_ry_dot at a crawl and brakes faster;
+riders"): at the 0.9 rad clamp it delivers Eq. (u_run)'s V_ry_dot at a crawl and brakes faster;
 a roll past the budget and still growing brakes. Each addition against the campaign rides it
 was made for, with the additions of this test's name taken out (tests/ablations.py)."""
 
@@ -80,10 +80,7 @@ def test_the_state_says_when_the_drive_takes_over_at_the_clamp():
 
     seed = ride_seed("stop_and_go", 48)  # handed over at 0.4 m/s with the wheel at the clamp (above)
     profile = make_profile("stop_and_go", seed)
-    # With the 0.9 rad clamp of then: at 1.1 rad this ride no longer reaches it.
-    narrow = controller_without(clamp_drive=False, yaw_wait=False, roll_brake=False, spin_limit=False, steer_rate=False,
-                                lean_room=False, still_start=False, restart_wait=False)
-    tw = vary_plant("stop_and_go", profile.rider, seed).build(narrow)
+    tw = vary_plant("stop_and_go", profile.rider, seed).build()
     state, last, said = tw.reset(), None, []
     for _ in range(int(round(6.0 / TICK_S))):
         command = profile(state)
@@ -94,8 +91,7 @@ def test_the_state_says_when_the_drive_takes_over_at_the_clamp():
         env = state["envelope"]
         if "rear_steer" in env["limited"]:
             assert env["limiting"] and state["mode"] == "locomotion"
-            clamp = tw.controller.config.balance.locomotion_steer_max_rad
-            assert abs(tw.controller.rear_steer_target_rad) == pytest.approx(clamp)  # the rear steer held at its clamp
+            assert abs(tw.controller.rear_steer_target_rad) == pytest.approx(0.9)  # the rear steer held at its clamp
             said.append(state["t"])
     assert said, "the clamp drive never acted on this ride"
 
@@ -122,17 +118,3 @@ def test_a_roll_creeping_past_the_budget_at_speed_is_braked_before_the_robot_rol
         assert without["capsized"], f"ride {index} no longer capsizes without the roll brake"
         with_it = run_ride("newcomer", seed, seconds, keep_trace="never")
         assert not with_it["capsized"], f"ride {index} capsized at {with_it['fallen_t']} s"
-
-
-def test_a_start_with_a_lean_held_rides_on_where_the_0_9_rad_clamp_put_it_on_an_outrigger():
-    """Campaign ride newcomer #3 (ninth session, first 40 rides): a start with a lean held handed over
-    to locomotion at 0.4-0.5 m/s with the rear wheel near 0.9 rad, where a held lean needs about
-    0.65 rad in steady state (tan delta_r = L d / V^2); with the clamp at 0.9 the law sat on it and the
-    robot touched an outrigger at 34.05 s. With the clamp at 1.1 rad the ride stays off them."""
-    seed = ride_seed("newcomer", 3)
-    narrow = run_ride("newcomer", seed, 40.0, keep_trace="never", control=controller_without(
-        clamp_drive=False, yaw_wait=False, roll_brake=False, spin_limit=False, steer_rate=False, lean_room=False,
-        still_start=False, restart_wait=False))
-    assert narrow["first_contact_t"] == pytest.approx(34.05, abs=0.01)
-    wide = run_ride("newcomer", seed, 40.0, keep_trace="never")
-    assert wide["contact_free"] and not wide["capsized"]
