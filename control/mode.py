@@ -44,7 +44,7 @@ class ModeMachine:
         self.mode = STANDSTILL
         self.direction = "none"  # "start" | "stop" while in transition
         self.standstill_sign = 1.0 if standstill_sign >= 0 else -1.0
-        self.start_wait: str | None = None  # why a start asked for waits in standstill ("feet", "spin", "lean")
+        self.start_wait: str | None = None  # why a start asked for waits, in standstill or a stop ("feet", "spin", "lean")
 
     def locomotion_law_allowed(self, v_ox_mps: float, delta_r_rad: float) -> bool:
         """The guard of the locomotion law: rolling forward fast enough, rear wheel near straight."""

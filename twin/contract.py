@@ -91,7 +91,7 @@ class State(_Part):
     seq: int
     mode: Literal[MODES]  # type: ignore[valid-type]
     start_wait: Literal["spin", "lean", "feet"] | None = Field(
-        description="why a start that is asked for waits in standstill: the robot still turning (yaw rate at or above "
+        description="why a start that is asked for waits, in standstill or in a stop's transition: the robot still turning (yaw rate at or above "
                     "ModeConfig.start_yaw_rate_max_rps), not yet upright (|P1y| or the DCM at or above start_dcm_max_m), "
                     "or the limbs still on the ground after the support posture; null when nothing waits")
     gait: Literal["stop", "trot", "gallop"]

@@ -359,7 +359,7 @@ function renderStatus(s) {
       ? `${what} limited at standstill (roll budget ±${env.roll_budget_rad.toFixed(3)} rad; a lean held here spins the robot, yaw ${fmt(s.yaw_rate_rps, 2, "rad/s")})`
       : `${what} limited at this speed (roll budget ±${env.roll_budget_rad.toFixed(3)} rad, steer ≤ ${env.steer_limit_rad.toFixed(3)} rad)`;
   }
-  // A start asked for at standstill waits for the robot to be still and upright (control/mode.py).
+  // A start asked for at standstill, or while a stop is still under way, waits for the robot to be still and upright (control/mode.py).
   const wait = s.start_wait;
   $("start-wait-note").hidden = !wait;
   if (wait) {
