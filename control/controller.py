@@ -15,7 +15,7 @@ import numpy as np
 
 from control import clearance, fore_aft, front_rear, inputs, locomotion, neck, standstill
 from control.envelope import Envelope, EnvelopeStatus, delta_f_model_dot, roll_brake_share
-from control.estimation import Estimate, estimate
+from control.estimation import Estimate, estimate, ground_wheel_speed
 from control.gains import GainSchedule, Gains, check_stable
 from control.config import FORELIMBS, LIMBS, LOCOMOTION_LAWS, ControlConfig, RobotGeometry, speed_limit_mps
 from control.attitude import ComplementaryFilter
@@ -23,7 +23,7 @@ from control.cpg import Cpg
 from control.ik import LevenbergMarquardtIK
 from control.mode import FALLEN, HALF_PI, LOCOMOTION, STANDSTILL, SUPPORT, TRANSITION, ModeMachine
 from control.trajectory import in_stance, stance_fraction, toe_target
-from control.transition import vectoring
+from control.transition import transition_turn_term, vectoring
 from control.vef import VirtualExternalForce, v_by_model_dot
 
 NECK_JOINTS = ("neck_yaw", "neck_pitch")
@@ -115,6 +115,9 @@ class Controller:
         self.geometry = geometry
         self.config = config
         self.rider_present = rider_present
+        # The fastest a wheel on the ground changes its speed (ModeConfig.ground_wheel_accel_margin).
+        self.ground_accel_max_rps2 = (config.mode.ground_wheel_accel_margin * config.drive.tau_drive_max_nm
+                                      / (geometry.m_lateral_rear_kg * geometry.r_r_m**2))
         self.torque_per_accel = standstill.lateral_torque_per_accel(geometry.m_lateral_rear_kg, geometry.r_r_m, geometry.l_m, geometry.l_f_m)
         self.v_limit_mps = speed_limit_mps(geometry, config.balance)
         e = config.envelope
@@ -166,6 +169,7 @@ class Controller:
         self.rear_steer_target_rad = self.modes.standstill_sign * HALF_PI
         self.prev_wheel_rps: float | None = None
         self.wheel_accel_rps2 = 0.0
+        self.ground_wheel_rps: float | None = None  # estimation.ground_wheel_speed
         self.at_clamp = False  # the rear steer at its clamp with the law pushing into it (this tick)
         self._alpha_dt, self._alpha = None, 0.0
         self.limb_clock_s = 0.0
@@ -228,6 +232,7 @@ class Controller:
         use_estimate = self.config.attitude_source == "estimator" and self.attitude.levelled
         e = estimate(s, self.geometry, att if use_estimate else None)
         self._filter_wheel_accel(e.omega_r_rps, dt_s)
+        self.ground_wheel_rps = ground_wheel_speed(self.ground_wheel_rps, e.omega_r_rps, dt_s, self.ground_accel_max_rps2)
         d = inputs.arbitrate(s.grip_pull, s.grip_steer, remote, self.rider_present, e.v_ox_mps,
                              self.config.drive, self.config.mode.throttle_start)
         mode = self._mode(e, d, support_requested)
@@ -252,7 +257,8 @@ class Controller:
         lim = self.config.mode.start_dcm_max_m
         upright = abs(e.p1y_m) < lim and abs(e.p1y_m + e.p1y_dot_mps / self.geometry.omega_rps) < lim
         still = abs(e.yaw_rate_rps) < self.config.mode.start_yaw_rate_max_rps
-        mode = self.modes.update(d.wants_motion, e.v_ox_mps, e.delta_r_rad, support_requested,
+        v_ox_ground = locomotion.v_ox(self.geometry.r_r_m, self._ground_omega(e), e.delta_r_rad)
+        mode = self.modes.update(d.wants_motion, v_ox_ground, e.delta_r_rad, support_requested,
                                  feet_down=self.support_blend > 0.02, fallen=fallen, upright=upright, still=still)
         if mode == FALLEN:
             return mode
@@ -462,6 +468,9 @@ class Controller:
             a_x = -c.mode.stop_brake_gain_nm_per_mps * v_ox / mx_r
         goal = self.modes.standstill_goal(self.rear_steer_target_rad)
         a_y = u * g.l_m / g.l_f_m  # support acceleration -> rear contact acceleration
+        if c.mode.transition_turn_term:
+            w = omega_r if self.ground_wheel_rps is None else self.ground_wheel_rps
+            a_y += transition_turn_term(locomotion.v_ox(g.r_r_m, w, delta_r), locomotion.v_ry(g.r_r_m, w, delta_r), g.l_f_m)
         tau, rate = vectoring(
             a_x, a_y, g.r_r_m * omega_r, delta_r, goal, c.mode.transition_goal_gain_per_s,
             c.balance.min_rolling_speed_mps, c.balance.steer_rate_max_rps,
@@ -482,6 +491,10 @@ class Controller:
         roll, pitch = self.attitude.step(s.imu_gyro_rps, s.imu_accel_mps2, v_ox, v_ox_dot, dt_s, v_oy)
         self.roll_est_rad = roll
         return roll, pitch
+
+    def _ground_omega(self, e: Estimate) -> float:
+        """omega_r as a wheel on the ground could have it (estimation.ground_wheel_speed), rad/s."""
+        return e.omega_r_rps if self.ground_wheel_rps is None else self.ground_wheel_rps
 
     def _filter_wheel_accel(self, omega_r: float, dt_s: float) -> None:
         if self.prev_wheel_rps is not None and dt_s > 0:

@@ -43,3 +43,18 @@ def estimate(s, geometry, attitude: tuple[float, float] | None = None) -> Estima
     v_ry = locomotion.v_ry(g.r_r_m, omega_r, delta_r)
     v_by = locomotion.v_by(p1y_dot, v_ry, g.l_m, g.l_f_m)
     return Estimate(roll, pitch, roll_rate, yaw_rate, p1y, p1y_dot, delta_r, omega_r, v_ox, v_ry, v_by)
+
+
+def ground_wheel_speed(prev_rps: float | None, omega_r_rps: float, dt_s: float, accel_max_rps2: float) -> float:
+    """omega_r as a wheel on the ground could have it: slew-limited to accel_max_rps2 (ours).
+
+    On the ground the rear wheel carries the robot, and the drive cannot change its speed faster
+    than tau_max / (m R_r). Lifted on an outrigger it carries nothing: its speed swings by
+    +-1.4 m/s within 10 ms (campaign), and a mode machine reading it flipped between locomotion
+    and a stop at every control tick. A slew limit passes a grounded wheel's speed unchanged and
+    leaves a lifted wheel's swings at their mean. accel_max_rps2 <= 0: no limit.
+    """
+    if prev_rps is None or accel_max_rps2 <= 0.0:
+        return omega_r_rps
+    step = accel_max_rps2 * dt_s
+    return prev_rps + max(-step, min(step, omega_r_rps - prev_rps))
