@@ -22,6 +22,10 @@
   reset leaves it. Resting on an outrigger (0.088 rad) is not a fall: there the
   balance laws keep working and bring the robot back upright where they can.
 
+V_ox here is read from the rear wheel's speed as a wheel on the ground could have it
+(control/estimation.py, ground_wheel_speed; ours): lifted on an outrigger, the wheel's own
+speed flipped the mode at every tick.
+
 The locomotion law is never active below `locomotion_on_speed_mps` or with
 the rear wheel far from straight: its steering-rate command divides by
 R_r omega_r cos(delta_r).
