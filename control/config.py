@@ -321,10 +321,7 @@ class ModeConfig:
     # on an outrigger or spinning. Not upright or not still, a stall is a stop; a stop asked to go
     # again goes on to standstill. False: the eighth session's machine (ablations).
     restart_waits: bool = True
-    # The transition's lateral demand carries the turn's term of Eq. (state_eq_run) (ours, tenth
-    # session): rolling with the wheel turned, the support accelerates by -(V_ox/L) V_ry as well.
-    transition_turn_term: bool = True
-    # The mode machine and the turn term read the rear wheel's speed slew-limited to this multiple
+    # The mode machine reads the rear wheel's speed slew-limited to this multiple
     # of the fastest a grounded wheel can change it, tau_max / (m_y R_r) (Table I; ours, tenth
     # session): a lifted wheel's speed is no speed over ground. 0: the raw speed (ablations).
     ground_wheel_accel_margin: float = 2.0

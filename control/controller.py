@@ -23,7 +23,7 @@ from control.cpg import Cpg
 from control.ik import LevenbergMarquardtIK
 from control.mode import FALLEN, HALF_PI, LOCOMOTION, STANDSTILL, SUPPORT, TRANSITION, ModeMachine
 from control.trajectory import in_stance, stance_fraction, toe_target
-from control.transition import transition_turn_term, vectoring
+from control.transition import vectoring
 from control.vef import VirtualExternalForce, v_by_model_dot
 
 NECK_JOINTS = ("neck_yaw", "neck_pitch")
@@ -468,9 +468,6 @@ class Controller:
             a_x = -c.mode.stop_brake_gain_nm_per_mps * v_ox / mx_r
         goal = self.modes.standstill_goal(self.rear_steer_target_rad)
         a_y = u * g.l_m / g.l_f_m  # support acceleration -> rear contact acceleration
-        if c.mode.transition_turn_term:
-            w = omega_r if self.ground_wheel_rps is None else self.ground_wheel_rps
-            a_y += transition_turn_term(locomotion.v_ox(g.r_r_m, w, delta_r), locomotion.v_ry(g.r_r_m, w, delta_r), g.l_f_m)
         tau, rate = vectoring(
             a_x, a_y, g.r_r_m * omega_r, delta_r, goal, c.mode.transition_goal_gain_per_s,
             c.balance.min_rolling_speed_mps, c.balance.steer_rate_max_rps,

@@ -66,14 +66,3 @@ def vectoring(
     rate = (-s * a_x_mps2 + c * a_y_mps2) / v + goal_gain_per_s * (goal_rad - delta_r_rad)
     return torque, max(-rate_limit_rps, min(rate_limit_rps, rate))
 
-
-def transition_turn_term(v_ox_mps: float, v_ry_mps: float, l_f_m: float) -> float:
-    """The rear-contact acceleration that cancels the turn's share of the support's, m/s^2 (ours).
-
-    Eq. (state_eq_run) (MODEL_NOTES step 2): the support under the CoG accelerates sideways by
-    a_y = (L_f/L) V_ry_dot - (V_ox/L) V_ry. The standstill DCM law asks for a_y = u; rolling with
-    the wheel turned, the second term is the turn's centripetal pull, which the plain scaling
-    V_ry_dot = (L/L_f) u leaves out. Adding (V_ox/L_f) V_ry makes a_y = u again. Zero at
-    standstill (V_ox = 0), so the standstill law is unchanged.
-    """
-    return v_ox_mps * v_ry_mps / l_f_m

@@ -11,7 +11,7 @@ from control.config import BalanceConfig, ControlConfig, EnvelopeConfig, ModeCon
 
 def controller_without(clamp_drive: bool = True, yaw_wait: bool = True, roll_brake: bool = True,
                        spin_limit: bool = True, steer_rate: bool = True, lean_room: bool = True,
-                       still_start: bool = True, restart_wait: bool = True, turn_term: bool = True,
+                       still_start: bool = True, restart_wait: bool = True,
                        ground_speed: bool = True) -> ControlConfig:
     """The default controller with the named additions taken out (True = taken out).
 
@@ -20,9 +20,9 @@ def controller_without(clamp_drive: bool = True, yaw_wait: bool = True, roll_bra
     held lean may use 0.35 of the roll budget at the speed limit, not 0.8; a start waits for the
     spin to fall below 0.2 rad/s, not the sixth session's 0.4). With everything taken out this is
     the fifth session's controller. restart_wait is the ninth's (a start from inside a transition,
-    a stop asked to go again or a stall, waits as a start from standstill does). turn_term and
-    ground_speed are the tenth's (the transition's lateral demand carries the turn's term; the mode
-    machine reads the rear wheel's speed slew-limited to what a wheel on the ground can do)."""
+    a stop asked to go again or a stall, waits as a start from standstill does). ground_speed is
+    the tenth's (the mode machine reads the rear wheel's speed slew-limited to what a wheel on the
+    ground can do)."""
     balance, envelope, mode = BalanceConfig(), EnvelopeConfig(), ModeConfig()
     if lean_room:
         envelope = dataclasses.replace(envelope, held_disturbance_share=0.8)
@@ -30,8 +30,6 @@ def controller_without(clamp_drive: bool = True, yaw_wait: bool = True, roll_bra
         mode = dataclasses.replace(mode, start_yaw_rate_max_rps=0.4)
     if restart_wait:
         mode = dataclasses.replace(mode, restart_waits=False)
-    if turn_term:
-        mode = dataclasses.replace(mode, transition_turn_term=False)
     if ground_speed:
         mode = dataclasses.replace(mode, ground_wheel_accel_margin=0.0)
     if spin_limit:

@@ -2,8 +2,8 @@
 
 Campaign rides aggressive 39, 146 and 199 rolled onto an outrigger; the lifted rear wheel's speed
 swung by +-1.4 m/s within 10 ms, and the mode machine, reading it, flipped between locomotion and a
-stop at every control tick until the robot fell. The mode machine (and the transition's turn term)
-now read the wheel's speed slew-limited to what a wheel on the ground can do.
+stop at every control tick until the robot fell. The mode machine now reads the wheel's speed
+slew-limited to what a wheel on the ground can do.
 """
 
 from __future__ import annotations
@@ -14,12 +14,10 @@ import math
 import numpy as np
 import pytest
 
-from control import locomotion
 from control.config import ControlConfig, ModeConfig
 from control.controller import Controller, RemoteCommand, Sensors
 from control.estimation import ground_wheel_speed
 from control.mode import LOCOMOTION, TRANSITION
-from control.transition import transition_turn_term
 from ablations import controller_without
 from twin.campaign.ride import ride_seed, run_ride
 from twin.twin import nominal_geometry
@@ -78,20 +76,6 @@ def test_a_lifted_rear_wheel_does_not_flip_the_mode_every_tick(margin, most_chan
         assert changes > 50  # the chatter of the ninth session's controller
     else:
         assert changes <= most_changes
-
-
-@pytest.mark.parametrize("v_ox_mps,v_ry_mps", [(0.0, 0.8), (0.4, -0.9), (0.9, 0.5)])
-def test_the_transitions_turn_term_makes_the_support_accelerate_as_the_dcm_law_asks(v_ox_mps, v_ry_mps):
-    """Eq. (state_eq_run): with V_ry_dot = (L/L_f) u + transition_turn_term, the support under the
-    CoG accelerates by u (P1y_ddot = omega^2 P1y - u), whatever the turn; zero at V_ox = 0."""
-    u, p1y, v_by = -1.3, 0.02, 0.1
-    v_ry_dot = u * G.l_m / G.l_f_m + transition_turn_term(v_ox_mps, v_ry_mps, G.l_f_m)
-    a, b = locomotion.running_state_matrices(G.omega_rps, v_ox_mps, G.l_m, G.l_f_m)
-    x_dot = a @ np.array([p1y, v_by, v_ry_mps]) + b[:, 0] * v_ry_dot
-    p1y_ddot = x_dot[1] - (G.l_f_m / G.l_m) * x_dot[2]  # d/dt of P1y_dot = V_by - (L_f/L) V_ry
-    assert p1y_ddot == pytest.approx(G.omega_rps**2 * p1y - u)
-    if v_ox_mps == 0.0:
-        assert transition_turn_term(v_ox_mps, v_ry_mps, G.l_f_m) == 0.0
 
 
 def test_campaign_ride_aggressive_146_falls_with_the_raw_wheel_speed_and_rides_on_with_the_ground_speed():
