@@ -65,4 +65,3 @@ def vectoring(
         v = min_speed_mps
     rate = (-s * a_x_mps2 + c * a_y_mps2) / v + goal_gain_per_s * (goal_rad - delta_r_rad)
     return torque, max(-rate_limit_rps, min(rate_limit_rps, rate))
-

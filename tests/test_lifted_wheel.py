@@ -1,8 +1,8 @@
 """A rear wheel lifted on an outrigger is no speed over ground (tenth session, issue 15).
 
 Campaign rides aggressive 39, 146 and 199 rolled onto an outrigger; the lifted rear wheel's speed
-swung by +-1.4 m/s within 10 ms, and the mode machine, reading it, flipped between locomotion and a
-stop at every control tick until the robot fell. The mode machine now reads the wheel's speed
+swung by +-1.4 m/s with a period of about 18 ms, and the mode machine, reading it, flipped between
+locomotion and a stop every few control ticks until the robot fell. The mode machine now reads the wheel's speed
 slew-limited to what a wheel on the ground can do.
 """
 
