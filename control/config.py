@@ -176,6 +176,12 @@ class BalanceConfig:
     clamp_drive: bool = True
     clamp_drive_full_below_mps: float = 0.4
     clamp_drive_none_above_mps: float = 0.6
+    # Ours (Controller._clamp_crab, eleventh session): while the rear steer is at that clamp with the
+    # law asking for more, the front wheel steers toward the rear wheel's side at the envelope's
+    # servo rate (EnvelopeConfig.delta_f_rate_max_rps), over the rider's steer, and back after. Both
+    # wheels turned one way move the support sideways without the yaw whose outward push a turned
+    # rear wheel alone brings (V_oy = (L_f/L) V_ry + (L_r/L) V_ox delta_f, r = (V_ox delta_f - V_ry)/L).
+    clamp_crab: bool = True
     min_rolling_speed_mps: float = 0.15  # |R_r omega_r cos delta_r| floor in the steering law
     wheel_accel_filter_hz: float = 20.0  # low-pass for omega_r dot
 
@@ -239,6 +245,14 @@ class EnvelopeConfig:
     # with 0.6, 0.084 with 0.45, 0.064 with 0.35 (at 0.80 m/s). A third of a full lean still allows
     # 1.96 m/s, two thirds 1.31 m/s (docs/ROBUSTNESS.md, eighth session).
     held_disturbance_share: float = 0.35
+    # Lean memory (Envelope.speed_allowance_mps, ours, eleventh session): the largest held
+    # disturbance of the last lean_memory_s (peak-hold of its slow part, fading with that time
+    # constant), thrown again at once from upright, may use this share of the budget at the speed
+    # limit. A rider who throws full leans is slowed (a 105 kg rider's full lean, d ~ 0.16 m/s^2:
+    # 1.45 m/s); one who has not keeps the paper's 2.2 m/s. Full-lean steps at 1.6-2.2 m/s were
+    # two thirds of the aggressive rider's first contacts (docs/ROBUSTNESS.md, eleventh session).
+    lean_memory_share: float = 1.0
+    lean_memory_s: float = 30.0
     p1yd_rate_max_mps: float = 0.25  # the remote's P1yd: full range (0.065 m) in 0.26 s
     # Feed delta_f into the observer's model (Eq. (V_by_DOB)), so the VEF does not
     # amplify the rider's own steering (False: the paper's footnote read literally).

@@ -133,6 +133,7 @@ class Controller:
             steer_budget_share=e.steer_budget_share,
             steer_rate_accel_max_mps2=e.steer_rate_accel_max_mps2,
             held_disturbance_share=e.held_disturbance_share,
+            lean_memory_share=e.lean_memory_share, lean_memory_s=e.lean_memory_s,
         )
         if config.attitude_source not in ("imu", "estimator"):
             raise ValueError(f"attitude_source must be 'imu' or 'estimator', got {config.attitude_source!r}")
@@ -171,6 +172,7 @@ class Controller:
         self.wheel_accel_rps2 = 0.0
         self.ground_wheel_rps: float | None = None  # estimation.ground_wheel_speed
         self.at_clamp = False  # the rear steer at its clamp with the law pushing into it (this tick)
+        self.crab_rad = 0.0  # the front steer _clamp_crab adds
         self._alpha_dt, self._alpha = None, 0.0
         self.limb_clock_s = 0.0
         self.limb_elapsed_s = 0.0
@@ -268,6 +270,7 @@ class Controller:
             self.vef.reset(e.v_by_mps)
             self._fr_active = False  # the front-and-rear law starts afresh (Controller._front_rear_active)
             self.rear_steer_target_rad = e.delta_r_rad
+            self.crab_rad = 0.0
         return mode
 
     def _locomotion(self, e: Estimate, d: inputs.Demand, front_steer_rad: float, dt_s: float) -> "LawOutput":
@@ -281,6 +284,8 @@ class Controller:
         if c.vef_enabled:
             model_dot = v_by_model_dot(g.omega_rps, p1y, self._p1yd_applied, v_ox, g.l_m, v_ry)
             if c.envelope.delta_f_feedforward:
+                # The angle measured (the crab's included); the rate the envelope's own: with the
+                # crab's rate fed in too, its push went unobserved (first 40 aggressive rides: 1 capsize).
                 model_dot += delta_f_model_dot(v_ox, g.l_m, g.l_f_m, front_steer_rad, env.delta_f_rate_rps)
             v_byd_vef = self.vef.step(v_by, model_dot, dt_s)
         d_ext = -self.vef.v_by_dob_mps2 - g.omega_rps**2 * self._p1yd_applied if c.vef_enabled else 0.0
@@ -293,6 +298,7 @@ class Controller:
             delta_f, p1yd = inputs.front_steer_from_grip(d.steer, c.drive), d.p1yd_request_m
         if v_byd_vef is not None:
             self.vef.v_byd_mps = v_byd = v_byd_vef  # the VEF saturates (no wind-up)
+        delta_f = self._clamp_crab(delta_f, dt_s)
         u = locomotion.running_input(gains, p1y, p1yd, v_by, v_byd, v_ry)
         demand = self._rear_steer_and_fore_aft(u, e, d.tau_demand_nm, dt_s)
         v_limit = env.speed_limit_mps(self.v_limit_mps, v_ox) if c.envelope.enabled else self.v_limit_mps
@@ -379,6 +385,19 @@ class Controller:
             demand *= front_rear.brake_share(cf, e.roll_rad)
         tau = inputs.speed_limited(demand + self.tau_fore_aft_nm, v_ox, self.v_limit_mps, c.drive)
         return LawOutput(u, 0.0, fr.delta_f_rad, self._p1y_target_m, self._with_clamp_drive(tau, u, e))
+
+    def _clamp_crab(self, delta_f_rad: float, dt_s: float) -> float:
+        """The front steer while the rear steer is at its clamp (ours, BalanceConfig.clamp_crab): toward
+        the rear wheel's side at the envelope's servo rate, over the rider's steer; back at the same
+        rate after. `at_clamp` is the last tick's (the rear steer is decided after the front)."""
+        c = self.config
+        lim = c.drive.front_steer_max_rad
+        goal = math.copysign(lim, self.rear_steer_target_rad) if (c.balance.clamp_crab and self.at_clamp) else 0.0
+        step = c.envelope.delta_f_rate_max_rps * dt_s
+        self.crab_rad = new = self.crab_rad + max(-step, min(step, goal - self.crab_rad))
+        if new != 0.0:
+            self.envelope.mark_limited("steer")  # said in the state: the rider's steer is overridden
+        return max(-lim, min(lim, delta_f_rad + new))
 
     def _with_clamp_drive(self, tau_nm: float, u_mps2: float, e: Estimate) -> float:
         """The locomotion drive torque at the rear steer's clamp (ours, control/README.md): at a crawl

@@ -216,7 +216,8 @@ class Envelope:
                  roll_budget_rad: float, front_steer_max_rad: float, delta_f_rate_max_rps: float,
                  disturbance_filter_s: float, min_speed_mps: float, p1yd_rate_max_mps: float,
                  rear_steer_ss_max_rad: float, steer_budget_share: float = 1.0,
-                 steer_rate_accel_max_mps2: float = math.inf, *, held_disturbance_share: float) -> None:
+                 steer_rate_accel_max_mps2: float = math.inf, *, held_disturbance_share: float,
+                 lean_memory_share: float = 0.0, lean_memory_s: float = 0.0) -> None:
         self.omega, self.l, self.l_f, self.l_eq = omega_rps, l_m, l_f_m, l_eq_m
         self.lambda1, self.lambda2 = lambda1, lambda2
         self.roll_budget_rad = roll_budget_rad
@@ -232,12 +233,14 @@ class Envelope:
         self.steer_budget_share = steer_budget_share  # EnvelopeConfig.steer_budget_share
         self.steer_rate_accel_max_mps2 = steer_rate_accel_max_mps2  # EnvelopeConfig.steer_rate_accel_max_mps2
         self.held_disturbance_share = held_disturbance_share  # EnvelopeConfig.held_disturbance_share
+        self.lean_memory_share, self.lean_memory_s = lean_memory_share, lean_memory_s  # EnvelopeConfig (0: off)
         self.reset()
 
     def reset(self) -> None:
         self.delta_f_rad = 0.0
         self.delta_f_rate_rps = 0.0
         self.d_slow_mps2 = 0.0
+        self.d_peak_mps2 = 0.0  # remember_disturbance
         self.p1yd_m = 0.0
         self.status = EnvelopeStatus(self.roll_budget_rad, self.front_steer_max_rad)
 
@@ -263,19 +266,34 @@ class Envelope:
         uses at most held_disturbance_share of the roll budget: the loop's
         response to it grows steeply with V_ox (Eq. (K_P)'s 1/(L_f omega - V_ox)), so a held full
         lean at top speed is slowed down. The share leaves room for the lean to be reversed.
+        Nor faster than the speed at which the largest held disturbance remembered
+        (remember_disturbance), thrown again from upright, uses lean_memory_share of it (ours).
+        """
+        v_held = self._speed_for(abs(self.d_slow_mps2), self.held_disturbance_share, v_max_mps)
+        if self.lean_memory_share <= 0.0:
+            return v_held
+        return min(v_held, self._speed_for(self.d_peak_mps2, self.lean_memory_share, v_max_mps))
+
+    def _speed_for(self, d_mps2: float, share: float, v_max_mps: float) -> float:
+        """The highest speed (<= v_max) at which the steady |P1y| to a disturbance d of Eqs.
+        (state_eq_run), (u_run) is share x the budget's limit.
 
         Closed form: |P1y| = c d / |det| with c = (omega-l1)(omega-l2) L_f/(L_f omega - V) + K_ry.
         """
-        d = abs(self.d_slow_mps2)
-        if d < 1e-9:
+        if d_mps2 < 1e-9:
             return v_max_mps
         w, l1, l2 = self.omega, self.lambda1, self.lambda2
-        c_max = self.held_disturbance_share * self.p1y_limit_m * abs(w * l1 * l2) / d
+        c_max = share * self.p1y_limit_m * abs(w * l1 * l2) / d_mps2
         k_ry = l1 + l2 - w
         a = (w - l1) * (w - l2) * self.l_f
         if c_max - k_ry <= 0.0:
             return self.min_speed_mps
         return clip(self.l_f * w - a / (c_max - k_ry), self.min_speed_mps, v_max_mps)
+
+    def remember_disturbance(self, dt_s: float) -> None:
+        """The lean memory (ours): a peak-hold of |d_slow| that fades with lean_memory_s."""
+        fade = math.exp(-dt_s / self.lean_memory_s) if self.lean_memory_s > 0.0 else 0.0
+        self.d_peak_mps2 = max(abs(self.d_slow_mps2), self.d_peak_mps2 * fade)
 
     def speed_limit_mps(self, v_max_mps: float, v_ox_mps: float) -> float:
         """speed_allowance_mps, and "speed" in this tick's status while it holds the robot back."""
@@ -325,6 +343,7 @@ class Envelope:
         governor starts locomotion knowing it (it met the lean 1 s late before, at a crawl, where
         the turn a lean asks for saturates the rear steer)."""
         self.d_slow_mps2 += (d_mps2 - self.d_slow_mps2) * min(1.0, dt_s / self.disturbance_filter_s)
+        self.remember_disturbance(dt_s)
 
     def step(self, v_ox_mps: float, steer_norm: float, p1yd_m: float, v_byd_mps: float | None,
              d_ext_mps2: float, dt_s: float, rider_lean_input: bool = True) -> tuple[float, float, float | None]:
@@ -354,6 +373,7 @@ class Envelope:
         # estimate moves with every transient, and a limit that follows it closes a fast loop
         # through the steering that oscillated at ~2 Hz at 2 m/s in MuJoCo.)
         self.d_slow_mps2 += (d_ext_mps2 - self.d_slow_mps2) * min(1.0, dt_s / self.disturbance_filter_s)
+        self.remember_disturbance(dt_s)
         rest = h_d * self.d_slow_mps2
         if p1yd != 0.0:  # the remote's lean request first (inside the budget on its own)
             lo, hi = allowed(rest, h_p, limits)

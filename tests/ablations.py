@@ -1,5 +1,5 @@
 """Controller configurations for ablation tests: the fifth session's controller, with chosen
-additions of the sixth to tenth sessions turned back on (control/README.md, "Additions for riders")."""
+additions of the sixth to eleventh sessions turned back on (control/README.md, "Additions for riders")."""
 
 from __future__ import annotations
 
@@ -12,7 +12,7 @@ from control.config import BalanceConfig, ControlConfig, EnvelopeConfig, ModeCon
 def controller_without(clamp_drive: bool = True, yaw_wait: bool = True, roll_brake: bool = True,
                        spin_limit: bool = True, steer_rate: bool = True, lean_room: bool = True,
                        still_start: bool = True, restart_wait: bool = True,
-                       ground_speed: bool = True) -> ControlConfig:
+                       ground_speed: bool = True, lean_memory: bool = True, clamp_crab: bool = True) -> ControlConfig:
     """The default controller with the named additions taken out (True = taken out).
 
     spin_limit and steer_rate are the seventh session's (a standstill lean request gives way to the
@@ -22,7 +22,8 @@ def controller_without(clamp_drive: bool = True, yaw_wait: bool = True, roll_bra
     the fifth session's controller. restart_wait is the ninth's (a start from inside a transition,
     a stop asked to go again or a stall, waits as a start from standstill does). ground_speed is
     the tenth's (the mode machine reads the rear wheel's speed slew-limited to what a wheel on the
-    ground can do)."""
+    ground can do). lean_memory and clamp_crab are the eleventh's (the speed limit remembers the
+    largest lean held; the front wheel crabs with the rear at its clamp)."""
     balance, envelope, mode = BalanceConfig(), EnvelopeConfig(), ModeConfig()
     if lean_room:
         envelope = dataclasses.replace(envelope, held_disturbance_share=0.8)
@@ -32,6 +33,10 @@ def controller_without(clamp_drive: bool = True, yaw_wait: bool = True, roll_bra
         mode = dataclasses.replace(mode, restart_waits=False)
     if ground_speed:
         mode = dataclasses.replace(mode, ground_wheel_accel_margin=0.0)
+    if lean_memory:
+        envelope = dataclasses.replace(envelope, lean_memory_share=0.0)
+    if clamp_crab:
+        balance = dataclasses.replace(balance, clamp_crab=False)
     if spin_limit:
         balance = dataclasses.replace(balance, standstill_spin_max_rps=0.0)
     if steer_rate:

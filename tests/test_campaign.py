@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import secrets
 import subprocess
 from pathlib import Path
 import sys
@@ -105,6 +106,7 @@ def test_bad_campaign_arguments_are_refused(args, tmp_path):
 RAY_IN_A_LOOPBACK_NAMESPACE = """
 set -e
 ip link set lo up
+export RAY_AUTH_TOKEN={token}
 {ray} start --head --node-ip-address=127.0.0.1 --port=6379 --include-dashboard=false --num-cpus=2 --disable-usage-stats >/dev/null
 trap '{ray} stop >/dev/null 2>&1' EXIT
 {py} -m twin.campaign.cli run --profiles cautious,riderless --rides 2 --seconds 4 --ray 127.0.0.1:6379 --out {out} --quiet
@@ -119,7 +121,10 @@ def test_the_same_campaign_runs_on_a_ray_cluster(tmp_path):
     import ray  # noqa: F401  (the cluster extra: make test installs it)
 
     ray_cli = Path(sys.executable).with_name("ray")
-    script = RAY_IN_A_LOOPBACK_NAMESPACE.format(ray=ray_cli, py=sys.executable, out=tmp_path / "ray")
+    # Ray's token authentication is on by default: the head and the driver share a fresh token
+    # (in the environment, so nothing is written to ~/.ray on the machine that runs the tests).
+    token = secrets.token_hex(32)
+    script = RAY_IN_A_LOOPBACK_NAMESPACE.format(ray=ray_cli, py=sys.executable, out=tmp_path / "ray", token=token)
     assert shutil.which("unshare"), "the Ray test needs util-linux unshare (a private network namespace)"
     out = subprocess.run(["unshare", "--net", "sh", "-c", script], capture_output=True, text=True, timeout=300)
     assert out.returncode == 0, out.stdout + out.stderr

@@ -1,0 +1,68 @@
+"""The speed limit remembers the largest lean held (eleventh session, issue 15; control/README.md,
+"Additions for riders"). Two thirds of the aggressive rider's first outrigger contacts were a full
+lean thrown from upright at 1.6-2.2 m/s, where the paper's loop answers a disturbance with a roll
+that grows as 1/(L_f omega - V_ox). The governor now keeps the speed at which the largest held
+disturbance of the last lean_memory_s, thrown again, uses lean_memory_share of the roll budget."""
+
+from __future__ import annotations
+
+import math
+
+import pytest
+
+from ablations import controller_without
+from control.config import ControlConfig
+from control.controller import Controller
+from control.envelope import steady_state
+from twin.campaign.ride import ride_seed, run_ride
+from twin.twin import nominal_geometry
+
+G = nominal_geometry(True, 70.0)
+D_FULL_LEAN = 0.16  # m/s^2: omega^2 x 0.018 m, a 105 kg rider's full 0.3 rad lean held at standstill (measured)
+
+
+def _envelope():
+    return Controller(G, ControlConfig()).envelope
+
+
+def test_the_memory_holds_the_largest_held_disturbance_and_fades_with_its_time_constant():
+    env, tau = _envelope(), ControlConfig().envelope.lean_memory_s
+    env.d_slow_mps2 = -D_FULL_LEAN  # either side
+    env.remember_disturbance(0.002)
+    env.d_slow_mps2 = 0.05  # a smaller one does not replace it
+    env.remember_disturbance(0.002)
+    assert env.d_peak_mps2 == pytest.approx(D_FULL_LEAN, rel=1e-3)
+    env.d_slow_mps2 = 0.0
+    for _ in range(int(round(tau / 0.002))):
+        env.remember_disturbance(0.002)
+    assert env.d_peak_mps2 == pytest.approx(D_FULL_LEAN / math.e, rel=0.01)
+
+
+def test_the_speed_limit_is_where_the_remembered_lean_thrown_again_uses_its_share_of_the_budget():
+    env, c = _envelope(), ControlConfig()
+    v_max = 2.2
+    env.d_slow_mps2, env.d_peak_mps2 = 0.0, 0.0
+    assert env.speed_allowance_mps(v_max) == v_max  # a rider who has not leaned keeps the paper's top speed
+    env.d_peak_mps2 = D_FULL_LEAN  # upright now, a full lean remembered
+    v = env.speed_allowance_mps(v_max)
+    assert 1.2 < v < 1.6
+    ss = steady_state(G.omega_rps, v, G.l_m, G.l_f_m, c.balance.lambda1, c.balance.lambda2, d_mps2=D_FULL_LEAN)
+    assert abs(ss.p1y_m) == pytest.approx(c.envelope.lean_memory_share * env.p1y_limit_m, rel=1e-6)
+    env.d_peak_mps2 = D_FULL_LEAN / 3  # the cautious rider's 0.1 rad lean
+    assert env.speed_allowance_mps(v_max) > 2.0
+
+
+# Campaign rides of `aggressive` whose first outrigger contact, without the memory, was a full lean
+# thrown at speed (index, ride length here, time of that contact).
+LEAN_AT_SPEED_RIDES = [(35, 6.0, 4.87), (14, 12.0, 9.15)]
+
+
+@pytest.mark.parametrize("index,seconds,contact_s", LEAN_AT_SPEED_RIDES)
+def test_a_full_lean_thrown_at_speed_stays_off_the_outriggers_once_a_lean_has_been_held(index, seconds, contact_s):
+    seed = ride_seed("aggressive", index)
+    without = run_ride("aggressive", seed, seconds, keep_trace="never", control=controller_without(
+        clamp_drive=False, yaw_wait=False, roll_brake=False, spin_limit=False, steer_rate=False, lean_room=False,
+        still_start=False, restart_wait=False, ground_speed=False, clamp_crab=False))
+    assert without["first_contact_t"] == pytest.approx(contact_s, abs=0.05)
+    with_it = run_ride("aggressive", seed, seconds, keep_trace="never")
+    assert with_it["contact_free"] and not with_it["capsized"]
