@@ -248,8 +248,8 @@ class EnvelopeConfig:
     # Lean memory (Envelope.speed_allowance_mps, ours, eleventh session): the largest held
     # disturbance of the last lean_memory_s (peak-hold of its slow part, fading with that time
     # constant), thrown again at once from upright, may use this share of the budget at the speed
-    # limit. A rider who throws full leans is slowed (a 105 kg rider's full lean, d ~ 0.16 m/s^2:
-    # 1.45 m/s); one who has not keeps the paper's 2.2 m/s. Full-lean steps at 1.6-2.2 m/s were
+    # limit. A rider who throws full leans is slowed (full leans of 45-105 kg riders, d = 0.10-0.18
+    # m/s^2 measured: 1.87-1.30 m/s); one who has not keeps the paper's 2.2 m/s. Full-lean steps at 1.6-2.2 m/s were
     # two thirds of the aggressive rider's first contacts (docs/ROBUSTNESS.md, eleventh session).
     lean_memory_share: float = 1.0
     lean_memory_s: float = 30.0

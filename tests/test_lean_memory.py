@@ -18,7 +18,7 @@ from twin.campaign.ride import ride_seed, run_ride
 from twin.twin import nominal_geometry
 
 G = nominal_geometry(True, 70.0)
-D_FULL_LEAN = 0.16  # m/s^2: omega^2 x 0.018 m, a 105 kg rider's full 0.3 rad lean held at standstill (measured)
+D_FULL_LEAN = 0.15  # m/s^2: a 105 kg rider's full 0.3 rad lean held at standstill (measured: d_slow 0.148)
 
 
 def _envelope():
