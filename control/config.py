@@ -249,8 +249,9 @@ class EnvelopeConfig:
     # disturbance of the last lean_memory_s (peak-hold of its slow part, fading with that time
     # constant), thrown again at once from upright, may use this share of the budget at the speed
     # limit. A rider who throws full leans is slowed (full leans of 45-105 kg riders, d = 0.10-0.18
-    # m/s^2 measured: 1.87-1.30 m/s); one who has not keeps the paper's 2.2 m/s. Full-lean steps at 1.6-2.2 m/s were
-    # two thirds of the aggressive rider's first contacts (docs/ROBUSTNESS.md, eleventh session).
+    # m/s^2 measured: 1.87-1.30 m/s); one who has not keeps the paper's 2.2 m/s. Full-lean steps at
+    # 1.6-2.2 m/s were two thirds of the aggressive rider's first contacts (docs/ROBUSTNESS.md,
+    # eleventh session).
     lean_memory_share: float = 1.0
     lean_memory_s: float = 30.0
     p1yd_rate_max_mps: float = 0.25  # the remote's P1yd: full range (0.065 m) in 0.26 s
