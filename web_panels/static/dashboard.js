@@ -352,7 +352,7 @@ function renderStatus(s) {
   const limiting = !!(env && env.limiting && s.mode !== "fallen");
   $("envelope-note").hidden = !limiting;
   if (limiting) {
-    const names = {steer: "steering", lean: "lean response", p1yd: "P1yd", speed: "speed", rear_steer: "rear steer (at its clamp: the drive takes over)"};
+    const names = {steer: "steering", lean: "lean response", p1yd: "P1yd", speed: "speed", rear_steer: "rear steer (at its clamp: the drive and the front wheel take over)"};
     const what = env.limited.map((k) => names[k] || k).join(" and ");
     // At standstill the only limit is on P1yd: the static roll budget, or the spin a held lean drives.
     $("envelope-text").textContent = s.mode === "standstill"
