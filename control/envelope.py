@@ -241,6 +241,7 @@ class Envelope:
         self.delta_f_rate_rps = 0.0
         self.d_slow_mps2 = 0.0
         self.d_peak_mps2 = 0.0  # remember_disturbance
+        self._fade_dt, self._fade = None, 0.0  # its per-tick fade, cached per dt
         self.p1yd_m = 0.0
         self.status = EnvelopeStatus(self.roll_budget_rad, self.front_steer_max_rad)
 
@@ -292,8 +293,10 @@ class Envelope:
 
     def remember_disturbance(self, dt_s: float) -> None:
         """The lean memory (ours): a peak-hold of |d_slow| that fades with lean_memory_s."""
-        fade = math.exp(-dt_s / self.lean_memory_s) if self.lean_memory_s > 0.0 else 0.0
-        self.d_peak_mps2 = max(abs(self.d_slow_mps2), self.d_peak_mps2 * fade)
+        if dt_s != self._fade_dt:  # once per tick length, not an exp() at every balance tick
+            self._fade_dt = dt_s
+            self._fade = math.exp(-dt_s / self.lean_memory_s) if self.lean_memory_s > 0.0 else 0.0
+        self.d_peak_mps2 = max(abs(self.d_slow_mps2), self.d_peak_mps2 * self._fade)
 
     def speed_limit_mps(self, v_max_mps: float, v_ox_mps: float) -> float:
         """speed_allowance_mps, and "speed" in this tick's status while it holds the robot back."""
