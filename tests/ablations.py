@@ -48,3 +48,15 @@ def controller_without(clamp_drive: bool = True, yaw_wait: bool = True, roll_bra
     if roll_brake:
         envelope = dataclasses.replace(envelope, roll_brake_above_mps=math.inf)
     return ControlConfig(balance=balance, envelope=envelope, mode=mode)
+
+
+ADDITIONS = ("clamp_drive", "yaw_wait", "roll_brake", "spin_limit", "steer_rate", "lean_room", "still_start",
+             "restart_wait", "ground_speed", "lean_memory", "clamp_crab")
+
+
+def default_without(*names: str) -> ControlConfig:
+    """The default controller with only the named additions taken out (controller_without's names)."""
+    unknown = set(names) - set(ADDITIONS)
+    if unknown:
+        raise ValueError(f"unknown additions {sorted(unknown)}; known: {ADDITIONS}")
+    return controller_without(**{a: a in names for a in ADDITIONS})

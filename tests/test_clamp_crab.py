@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import pytest
 
-from ablations import controller_without
+from ablations import default_without
 from control.config import ControlConfig
 from control.controller import Controller
 from twin.campaign.ride import ride_seed, run_ride
@@ -45,9 +45,7 @@ def test_at_the_clamp_the_front_wheel_turns_toward_the_rear_wheels_side_at_the_s
 
 
 def test_without_the_crab_the_front_wheel_keeps_the_riders_steer_at_the_clamp():
-    ctl = Controller(G, controller_without(clamp_drive=False, yaw_wait=False, roll_brake=False, spin_limit=False,
-                                           steer_rate=False, lean_room=False, still_start=False, restart_wait=False,
-                                           ground_speed=False, lean_memory=False))
+    ctl = Controller(G, default_without("clamp_crab"))
     ctl.rear_steer_target_rad, ctl.at_clamp = 0.9, True
     assert ctl._clamp_crab(-0.05, DT_S) == -0.05
 
@@ -57,9 +55,7 @@ def test_a_crawl_at_the_clamp_after_a_brake_in_a_turn_stays_off_the_outriggers_w
     rear wheel at its clamp at 0.5 m/s; without the crab it sat there 1.5 s, the rider's steer took
     the front wheel to 0.28 rad the other way, and it rolled onto an outrigger at 7.17 s."""
     seed = ride_seed("aggressive", 4)
-    without = run_ride("aggressive", seed, 9.0, keep_trace="never", control=controller_without(
-        clamp_drive=False, yaw_wait=False, roll_brake=False, spin_limit=False, steer_rate=False, lean_room=False,
-        still_start=False, restart_wait=False, ground_speed=False, lean_memory=False))
+    without = run_ride("aggressive", seed, 9.0, keep_trace="never", control=default_without("clamp_crab"))
     assert without["first_contact_t"] == pytest.approx(7.17, abs=0.05)
     with_it = run_ride("aggressive", seed, 9.0, keep_trace="never")
     assert with_it["contact_free"] and not with_it["capsized"]

@@ -10,7 +10,7 @@ import math
 
 import pytest
 
-from ablations import controller_without
+from ablations import default_without
 from control.config import ControlConfig
 from control.controller import Controller
 from control.envelope import steady_state
@@ -60,9 +60,7 @@ LEAN_AT_SPEED_RIDES = [(35, 6.0, 4.87), (14, 12.0, 9.15)]
 @pytest.mark.parametrize("index,seconds,contact_s", LEAN_AT_SPEED_RIDES)
 def test_a_full_lean_thrown_at_speed_stays_off_the_outriggers_once_a_lean_has_been_held(index, seconds, contact_s):
     seed = ride_seed("aggressive", index)
-    without = run_ride("aggressive", seed, seconds, keep_trace="never", control=controller_without(
-        clamp_drive=False, yaw_wait=False, roll_brake=False, spin_limit=False, steer_rate=False, lean_room=False,
-        still_start=False, restart_wait=False, ground_speed=False, clamp_crab=False))
+    without = run_ride("aggressive", seed, seconds, keep_trace="never", control=default_without("lean_memory"))
     assert without["first_contact_t"] == pytest.approx(contact_s, abs=0.05)
     with_it = run_ride("aggressive", seed, seconds, keep_trace="never")
     assert with_it["contact_free"] and not with_it["capsized"]
