@@ -310,8 +310,11 @@ class ModeConfig:
     locomotion_on_steer_rad: float = 0.6  # ... and with |delta_r| below this (cos 0.83: the law is well-conditioned)
     # ... or (ours, issue 15) above this speed with |delta_r| up to the locomotion clamp: a transition
     # that rolls fast with the wheel turned runs away (each turn throws the mass outward, the DCM law
-    # turns the wheel further), and only the steering law models that coupling.
-    locomotion_on_fast_speed_mps: float = 0.4
+    # turns the wheel further), and only the steering law models that coupling. The fifth session
+    # took it over from 0.4 m/s; from the law's own lowest speed (twelfth session) a start with a
+    # full lean no longer builds roll between 0.2 and 0.4 m/s (aggressive #10: 0.006 -> 0.020 rad in
+    # 0.2 s, then the clamp), and the first 80 aggressive rides go from 42 to 59 contact-free.
+    locomotion_on_fast_speed_mps: float = 0.2
     locomotion_on_fast_steer_rad: float = 0.9
     locomotion_off_speed_mps: float = 0.15  # below this with no throttle: go back to standstill
     # While delta_r travels, part of the forward torque pushes sideways; cap it so
