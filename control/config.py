@@ -339,6 +339,12 @@ class ModeConfig:
     # on an outrigger or spinning. Not upright or not still, a stall is a stop; a stop asked to go
     # again goes on to standstill. False: the eighth session's machine (ablations).
     restart_waits: bool = True
+    # ... and until the rear wheel has turned within locomotion_on_steer_rad a start goes back to a
+    # stop when the body stops being upright or still (ours, twelfth session): a lean thrown as the
+    # throttle opens swung the wheel through delta_r = 0, where it has no lateral authority, and
+    # the start handed over with the body already thrown (the first 40 aggressive rides: 31 -> 37
+    # contact-free, at the cost of waiting: 4 -> 15 s per minute). False: the eleventh's machine.
+    start_waits_until_turned: bool = True
     # The mode machine reads the rear wheel's speed slew-limited to this multiple
     # of the fastest a grounded wheel can change it, tau_max / (m_y R_r) (Table I; ours, tenth
     # session): a lifted wheel's speed is no speed over ground. 0: the raw speed (ablations).

@@ -5,6 +5,7 @@
     locomotion --(no drive, V_ox low)--> transition(stop) --(|delta_r| = pi/2)--> standstill
     locomotion --(drive, but V_ox < 0.08 m/s: stalled)--> transition(start), or (stop) until upright and still
     transition(stop) --(motion requested, upright and still)--> transition(start)
+    transition(start) --(not upright or not still, |delta_r| > 0.6 rad)--> transition(stop)
     standstill <--(support requested / released)--> support
     any --(|phi_b| >= 0.25 rad, or past the outriggers and still rolling over)--> fallen (until reset)
 
@@ -97,6 +98,12 @@ class ModeMachine:
             m, self.direction = LOCOMOTION, "none"
         elif m == TRANSITION and self.direction == "start":
             if not wants_motion and v_ox_mps < c.locomotion_off_speed_mps:
+                self.direction = "stop"
+            elif c.start_waits_until_turned and abs(delta_r_rad) > c.locomotion_on_steer_rad and not (upright and still):
+                # Not yet turned, the start is not yet committed (ours, twelfth session): a lean or a
+                # spin that comes while the wheel still points sideways sends it back to standstill
+                # to wait, as a start from there does; swung on, the wheel crossed delta_r = 0 with no
+                # lateral authority and the locomotion law got the body already thrown.
                 self.direction = "stop"
         elif m == TRANSITION and self.direction == "stop":
             # Going again before the stop has ended waits as a start from standstill does (ours);

@@ -13,7 +13,7 @@ def controller_without(clamp_drive: bool = True, yaw_wait: bool = True, roll_bra
                        spin_limit: bool = True, steer_rate: bool = True, lean_room: bool = True,
                        still_start: bool = True, restart_wait: bool = True,
                        ground_speed: bool = True, lean_memory: bool = True, clamp_crab: bool = True,
-                       early_handover: bool = True) -> ControlConfig:
+                       early_handover: bool = True, turned_start: bool = True) -> ControlConfig:
     """The default controller with the named additions taken out (True = taken out).
 
     spin_limit and steer_rate are the seventh session's (a standstill lean request gives way to the
@@ -26,7 +26,8 @@ def controller_without(clamp_drive: bool = True, yaw_wait: bool = True, roll_bra
     ground can do). lean_memory and clamp_crab are the eleventh's (the speed limit remembers the
     largest lean held; the front wheel crabs with the rear at its clamp). early_handover is the
     twelfth's (the locomotion law takes a start over from 0.2 m/s with the rear wheel up to its
-    clamp, not from the fifth session's 0.4 m/s)."""
+    clamp, not from the fifth session's 0.4 m/s); turned_start too (until the rear wheel has
+    turned, a start goes back to a stop when the body stops being upright or still)."""
     balance, envelope, mode = BalanceConfig(), EnvelopeConfig(), ModeConfig()
     if lean_room:
         envelope = dataclasses.replace(envelope, held_disturbance_share=0.8)
@@ -42,6 +43,8 @@ def controller_without(clamp_drive: bool = True, yaw_wait: bool = True, roll_bra
         balance = dataclasses.replace(balance, clamp_crab=False)
     if early_handover:
         mode = dataclasses.replace(mode, locomotion_on_fast_speed_mps=0.4)
+    if turned_start:
+        mode = dataclasses.replace(mode, start_waits_until_turned=False)
     if spin_limit:
         balance = dataclasses.replace(balance, standstill_spin_max_rps=0.0)
     if steer_rate:
@@ -56,7 +59,8 @@ def controller_without(clamp_drive: bool = True, yaw_wait: bool = True, roll_bra
 
 
 ADDITIONS = ("clamp_drive", "yaw_wait", "roll_brake", "spin_limit", "steer_rate", "lean_room", "still_start",
-             "restart_wait", "ground_speed", "lean_memory", "clamp_crab", "early_handover")
+             "restart_wait", "ground_speed", "lean_memory", "clamp_crab", "early_handover",
+             "turned_start")
 
 
 def default_without(*names: str) -> ControlConfig:
