@@ -38,7 +38,7 @@ def _full_steer_errors(v: float):
 
     tw.controller.step = step
     st = tw.reset()
-    ours, theirs = [], []
+    ours, theirs, yaw = [], [], []
     for k in range(int(14 / 0.01)):
         t = k * 0.01
         tw.set_rider(steer=1.0 if t > 6 else 0.0, throttle=speed_holder_throttle(v, st["v_ox_mps"], 0.5))
@@ -46,12 +46,14 @@ def _full_steer_errors(v: float):
         if t > 6:
             ours.append(abs(st["roll_est_rad"] - st["roll_rad"]))
             theirs.append(abs(naive.roll_rad - st["roll_rad"]))
-    return max(ours), max(theirs), st["yaw_rate_rps"]
+        if t > 7:  # the turn, once the front wheel has reached its steer
+            yaw.append(st["yaw_rate_rps"])
+    return max(ours), max(theirs), float(np.mean(yaw))
 
 
 def test_at_1_5_mps_with_full_steer_the_estimate_stays_within_10_mrad_where_a_naive_tilt_does_not():
     ours, naive, yaw = _full_steer_errors(1.5)
-    assert yaw > 0.3  # a real turn
+    assert yaw > 0.3  # a real turn: its mean yaw rate (one sample swings 0.25-0.34 rad/s with the gait)
     assert ours < 0.01, ours  # measured 0.0016 rad (naive: 0.047)
     assert naive > 3 * ours  # the centripetal acceleration fools the uncompensated accelerometer
 
