@@ -310,11 +310,13 @@ class ModeConfig:
     locomotion_on_steer_rad: float = 0.6  # ... and with |delta_r| below this (cos 0.83: the law is well-conditioned)
     # ... or (ours, issue 15) above this speed with |delta_r| up to the locomotion clamp: a transition
     # that rolls fast with the wheel turned runs away (each turn throws the mass outward, the DCM law
-    # turns the wheel further), and only the steering law models that coupling. The fifth session
-    # took it over from 0.4 m/s; from the law's own lowest speed (twelfth session) a start with a
-    # full lean no longer builds roll between 0.2 and 0.4 m/s (aggressive #10: 0.006 -> 0.020 rad in
-    # 0.2 s, then the clamp), and the first 80 aggressive rides go from 42 to 59 contact-free.
-    locomotion_on_fast_speed_mps: float = 0.2
+    # turns the wheel further), and only the steering law models that coupling. From 0.4 m/s (the
+    # fifth session's). Opt-in (twelfth session): 0.2, the law's own lowest speed; a start with a
+    # full lean then no longer builds roll between 0.2 and 0.4 m/s (aggressive #10: 0.006 -> 0.020
+    # rad in 0.2 s, then the clamp), and the first 80 aggressive rides go from 42 to 59
+    # contact-free; not the default yet: with it the cant scenario's start was not run alone
+    # against test_terrain (docs/ROBUSTNESS.md, twelfth session).
+    locomotion_on_fast_speed_mps: float = 0.4
     locomotion_on_fast_steer_rad: float = 0.9
     locomotion_off_speed_mps: float = 0.15  # below this with no throttle: go back to standstill
     # While delta_r travels, part of the forward torque pushes sideways; cap it so
@@ -343,8 +345,10 @@ class ModeConfig:
     # stop when the body stops being upright or still (ours, twelfth session): a lean thrown as the
     # throttle opens swung the wheel through delta_r = 0, where it has no lateral authority, and
     # the start handed over with the body already thrown (the first 40 aggressive rides: 31 -> 37
-    # contact-free, at the cost of waiting: 4 -> 15 s per minute). False: the eleventh's machine.
-    start_waits_until_turned: bool = True
+    # contact-free, at the cost of waiting: 4 -> 15 s per minute). Opt-in, not the default: a plain
+    # start's own motion crosses the wait's bounds for a tick and goes back, and on the cant the
+    # standing robot turned 1.0 rad (0.5 without) before its start went (docs/ROBUSTNESS.md).
+    start_waits_until_turned: bool = False
     # The mode machine reads the rear wheel's speed slew-limited to this multiple
     # of the fastest a grounded wheel can change it, tau_max / (m_y R_r) (Table I; ours, tenth
     # session): a lifted wheel's speed is no speed over ground. 0: the raw speed (ablations).

@@ -1,11 +1,11 @@
 """The balance mode state machine (paper Sec. IV and Fig. control_mode; the figure is missing).
 
     standstill --(motion requested)--> transition(start) --(V_ox and |delta_r| in range)--> locomotion
-    transition (either direction) --(V_ox >= 0.2 m/s, |delta_r| <= 0.9 rad)--> locomotion
+    transition (either direction) --(V_ox >= 0.2 m/s, |delta_r| <= 0.6 rad; or >= 0.4 m/s, <= 0.9 rad)--> locomotion
     locomotion --(no drive, V_ox low)--> transition(stop) --(|delta_r| = pi/2)--> standstill
     locomotion --(drive, but V_ox < 0.08 m/s: stalled)--> transition(start), or (stop) until upright and still
     transition(stop) --(motion requested, upright and still)--> transition(start)
-    transition(start) --(not upright or not still, |delta_r| > 0.6 rad)--> transition(stop)
+    transition(start) --(opt-in: not upright or not still, |delta_r| > 0.6 rad)--> transition(stop)
     standstill <--(support requested / released)--> support
     any --(|phi_b| >= 0.25 rad, or past the outriggers and still rolling over)--> fallen (until reset)
 

@@ -1,5 +1,5 @@
-"""Until the rear wheel has turned, a start is not committed (twelfth session, issue 15;
-control/README.md, "Additions for riders"). A start leaves standstill with the rear wheel sideways
+"""Opt-in (twelfth session, issue 15; control/README.md, "Additions for riders"): until the rear
+wheel has turned, a start is not committed. A start leaves standstill with the rear wheel sideways
 (delta_r = +-pi/2). A lean thrown as the throttle opens asks the support to accelerate toward the
 side the wheel does not point to, and the transition's vectoring swings the wheel through
 delta_r = 0, where a torque moves the contact only forward: the body falls freely for a few tenths
@@ -10,10 +10,16 @@ from __future__ import annotations
 
 import pytest
 
-from ablations import default_without
-from control.config import ControlConfig
+import dataclasses
+
+from control.config import ControlConfig, ModeConfig
 from control.mode import HALF_PI, LOCOMOTION, STANDSTILL, TRANSITION, ModeMachine
 from twin.campaign.ride import ride_seed, run_ride
+
+# With the early handover too, as the twelfth session's campaign rode it.
+TURNED = ControlConfig(mode=dataclasses.replace(ModeConfig(), start_waits_until_turned=True,
+                                                locomotion_on_fast_speed_mps=ModeConfig().locomotion_on_speed_mps))
+EARLY = ControlConfig(mode=dataclasses.replace(TURNED.mode, start_waits_until_turned=False))
 
 
 def _starting(c) -> ModeMachine:
@@ -24,7 +30,7 @@ def _starting(c) -> ModeMachine:
 
 @pytest.mark.parametrize("upright,still", [(False, True), (True, False)])
 def test_a_start_whose_body_stops_being_upright_or_still_before_the_wheel_has_turned_goes_back_to_standstill(upright, still):
-    c = ControlConfig().mode
+    c = TURNED.mode
     m = _starting(c)
     m.update(True, 0.05, 1.0, upright=upright, still=still)
     assert m.mode == TRANSITION and m.direction == "stop"
@@ -33,7 +39,7 @@ def test_a_start_whose_body_stops_being_upright_or_still_before_the_wheel_has_tu
 
 
 def test_once_the_wheel_has_turned_the_start_goes_on_whatever_the_body_does():
-    c = ControlConfig().mode
+    c = TURNED.mode
     m = _starting(c)
     m.update(True, 0.1, c.locomotion_on_steer_rad - 0.01, upright=False, still=False)
     assert m.mode == TRANSITION and m.direction == "start"
@@ -41,7 +47,7 @@ def test_once_the_wheel_has_turned_the_start_goes_on_whatever_the_body_does():
 
 
 def test_without_it_a_start_swings_on_with_the_body_thrown():
-    m = _starting(default_without("turned_start").mode)
+    m = _starting(ControlConfig().mode)  # the default
     m.update(True, 0.05, 1.0, upright=False, still=False)
     assert m.mode == TRANSITION and m.direction == "start"
 
@@ -53,7 +59,7 @@ def test_a_lean_thrown_as_the_throttle_opens_does_not_throw_the_start_onto_an_ou
     locomotion law got it at 0.4 m/s at its clamp and the robot touched an outrigger at 7.58 s.
     With the start sent back to wait, it rides off the outriggers."""
     seed = ride_seed("aggressive", 6)
-    without = run_ride("aggressive", seed, 9.0, keep_trace="never", control=default_without("turned_start"))
+    without = run_ride("aggressive", seed, 9.0, keep_trace="never", control=EARLY)
     assert without["first_contact_t"] == pytest.approx(7.58, abs=0.05)
-    with_it = run_ride("aggressive", seed, 9.0, keep_trace="never")
+    with_it = run_ride("aggressive", seed, 9.0, keep_trace="never", control=TURNED)
     assert with_it["contact_free"] and not with_it["capsized"]
