@@ -314,8 +314,8 @@ class ModeConfig:
     # fifth session's). Opt-in (twelfth session): 0.2, the law's own lowest speed; a start with a
     # full lean then no longer builds roll between 0.2 and 0.4 m/s (aggressive #10: 0.006 -> 0.020
     # rad in 0.2 s, then the clamp), and the first 80 aggressive rides go from 42 to 59
-    # contact-free; not the default yet: with it the cant scenario's start was not run alone
-    # against test_terrain (docs/ROBUSTNESS.md, twelfth session).
+    # contact-free; not the default yet: its full campaign was ridden only together with
+    # start_waits_until_turned (docs/ROBUSTNESS.md, twelfth session).
     locomotion_on_fast_speed_mps: float = 0.4
     locomotion_on_fast_steer_rad: float = 0.9
     locomotion_off_speed_mps: float = 0.15  # below this with no throttle: go back to standstill

@@ -60,3 +60,22 @@ def default_without(*names: str) -> ControlConfig:
     if unknown:
         raise ValueError(f"unknown additions {sorted(unknown)}; known: {ADDITIONS}")
     return controller_without(**{a: a in names for a in ADDITIONS})
+
+
+OPT_IN = ("early_handover", "turned_start")  # the twelfth session's, off by default
+
+
+def with_opt_in(*names: str) -> ControlConfig:
+    """The default controller with the named opt-in additions of the twelfth session turned on:
+    early_handover (the locomotion law takes a start over from its own lowest speed with the rear
+    wheel up to its clamp) and turned_start (until the wheel has turned, a start goes back to a
+    stop when the body stops being upright or still)."""
+    unknown = set(names) - set(OPT_IN)
+    if unknown:
+        raise ValueError(f"unknown opt-in additions {sorted(unknown)}; known: {OPT_IN}")
+    mode = ModeConfig()
+    if "early_handover" in names:
+        mode = dataclasses.replace(mode, locomotion_on_fast_speed_mps=mode.locomotion_on_speed_mps)
+    if "turned_start" in names:
+        mode = dataclasses.replace(mode, start_waits_until_turned=True)
+    return ControlConfig(mode=mode)

@@ -8,13 +8,12 @@ from __future__ import annotations
 
 import pytest
 
-import dataclasses
-
-from control.config import ControlConfig, ModeConfig
+from ablations import with_opt_in
+from control.config import ControlConfig
 from control.mode import ModeMachine
 from twin.campaign.ride import ride_seed, run_ride
 
-EARLY = ControlConfig(mode=dataclasses.replace(ModeConfig(), locomotion_on_fast_speed_mps=ModeConfig().locomotion_on_speed_mps))
+EARLY = with_opt_in("early_handover")
 
 
 @pytest.mark.parametrize("delta_r_rad", [0.3, 0.6, 0.85, -0.85, 0.9])

@@ -10,16 +10,14 @@ from __future__ import annotations
 
 import pytest
 
-import dataclasses
-
-from control.config import ControlConfig, ModeConfig
+from ablations import with_opt_in
+from control.config import ControlConfig
 from control.mode import HALF_PI, LOCOMOTION, STANDSTILL, TRANSITION, ModeMachine
 from twin.campaign.ride import ride_seed, run_ride
 
 # With the early handover too, as the twelfth session's campaign rode it.
-TURNED = ControlConfig(mode=dataclasses.replace(ModeConfig(), start_waits_until_turned=True,
-                                                locomotion_on_fast_speed_mps=ModeConfig().locomotion_on_speed_mps))
-EARLY = ControlConfig(mode=dataclasses.replace(TURNED.mode, start_waits_until_turned=False))
+TURNED = with_opt_in("early_handover", "turned_start")
+EARLY = with_opt_in("early_handover")
 
 
 def _starting(c) -> ModeMachine:
