@@ -311,12 +311,11 @@ class ModeConfig:
     # ... or (ours, issue 15) above this speed with |delta_r| up to the locomotion clamp: a transition
     # that rolls fast with the wheel turned runs away (each turn throws the mass outward, the DCM law
     # turns the wheel further), and only the steering law models that coupling. From 0.4 m/s (the
-    # fifth session's). Opt-in (twelfth session): 0.2, the law's own lowest speed; a start with a
-    # full lean then no longer builds roll between 0.2 and 0.4 m/s (aggressive #10: 0.006 -> 0.020
-    # rad in 0.2 s, then the clamp), and the first 80 aggressive rides go from 42 to 59
-    # contact-free; not the default yet: its full campaign was ridden only together with
-    # start_waits_until_turned (docs/ROBUSTNESS.md, twelfth session).
-    locomotion_on_fast_speed_mps: float = 0.4
+    # fifth session's); from 0.2, the law's own lowest speed (twelfth session, the default since the
+    # thirteenth): a start with a full lean then no longer builds roll between 0.2 and 0.4 m/s
+    # (aggressive #10: 0.006 -> 0.020 rad in 0.2 s, then the clamp); the first 80 aggressive rides
+    # went from 42 to 59 contact-free (docs/ROBUSTNESS.md, twelfth and thirteenth sessions).
+    locomotion_on_fast_speed_mps: float = 0.2
     locomotion_on_fast_steer_rad: float = 0.9
     locomotion_off_speed_mps: float = 0.15  # below this with no throttle: go back to standstill
     # While delta_r travels, part of the forward torque pushes sideways; cap it so
@@ -332,7 +331,7 @@ class ModeConfig:
     # wheel speed into forward speed at once and the spin's centripetal pull r^2 L_r (1 m/s^2,
     # ten full leans) threw the robot over. r^2 L_r below a full lean's 0.096 m/s^2: r < 0.4 rad/s.
     # That bounds the spin at standstill; once rolling, the spin's pull is V_ox r, and the start
-    # hands over at 0.4-0.5 m/s: V_ox r below a full lean there needs r < 0.2 rad/s (eighth
+    # handed over at 0.4-0.5 m/s: V_ox r below a full lean there needs r < 0.2 rad/s (eighth
     # session: with 0.4 a start at 0.27 rad/s reached locomotion with the rear steer at its clamp).
     start_yaw_rate_max_rps: float = 0.2
     # ... and a start from inside a transition waits the same (ours, ninth session): going again
@@ -345,10 +344,13 @@ class ModeConfig:
     # stop when the body stops being upright or still (ours, twelfth session): a lean thrown as the
     # throttle opens swung the wheel through delta_r = 0, where it has no lateral authority, and
     # the start handed over with the body already thrown (the first 40 aggressive rides: 31 -> 37
-    # contact-free, at the cost of waiting: 4 -> 15 s per minute). Opt-in, not the default: a plain
-    # start's own motion crosses the wait's bounds for a tick and goes back, and on the cant the
-    # standing robot turned 1.0 rad (0.5 without) before its start went (docs/ROBUSTNESS.md).
-    start_waits_until_turned: bool = False
+    # contact-free, at the cost of waiting: 4 -> 15 s per minute). The default since the thirteenth
+    # session, with start_abort_margin below (docs/ROBUSTNESS.md).
+    start_waits_until_turned: bool = True
+    # ... and it goes back only when the body leaves this multiple of the wait's bounds (ours,
+    # thirteenth session): at 1x a plain start's own motion crossed the DCM bound for a tick and
+    # went back for 0.2 s, and on the cant the standing robot turned on while its start flickered.
+    start_abort_margin: float = 2.0
     # The mode machine reads the rear wheel's speed slew-limited to this multiple
     # of the fastest a grounded wheel can change it, tau_max / (m_y R_r) (Table I; ours, tenth
     # session): a lifted wheel's speed is no speed over ground. 0: the raw speed (ablations).

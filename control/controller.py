@@ -256,12 +256,16 @@ class Controller:
         """The mode machine (control/mode.py), and what a mode change resets."""
         prev_mode = self.mode
         fallen = self.modes.has_fallen(e.roll_rad, e.roll_rate_rps, self.geometry.omega_rps)
-        lim = self.config.mode.start_dcm_max_m
-        upright = abs(e.p1y_m) < lim and abs(e.p1y_m + e.p1y_dot_mps / self.geometry.omega_rps) < lim
-        still = abs(e.yaw_rate_rps) < self.config.mode.start_yaw_rate_max_rps
+        mc = self.config.mode
+        dcm_m = max(abs(e.p1y_m), abs(e.p1y_m + e.p1y_dot_mps / self.geometry.omega_rps))
+        upright = dcm_m < mc.start_dcm_max_m
+        still = abs(e.yaw_rate_rps) < mc.start_yaw_rate_max_rps
+        settled = (dcm_m < mc.start_abort_margin * mc.start_dcm_max_m
+                   and abs(e.yaw_rate_rps) < mc.start_abort_margin * mc.start_yaw_rate_max_rps)
         v_ox_ground = locomotion.v_ox(self.geometry.r_r_m, self._ground_omega(e), e.delta_r_rad)
         mode = self.modes.update(d.wants_motion, v_ox_ground, e.delta_r_rad, support_requested,
-                                 feet_down=self.support_blend > 0.02, fallen=fallen, upright=upright, still=still)
+                                 feet_down=self.support_blend > 0.02, fallen=fallen, upright=upright, still=still,
+                                 settled=settled)
         if mode == FALLEN:
             return mode
         if mode not in (STANDSTILL, SUPPORT):

@@ -69,14 +69,16 @@ class ModeMachine:
 
     def update(
         self, wants_motion: bool, v_ox_mps: float, delta_r_rad: float, support_requested: bool = False, feet_down: bool = False,
-        fallen: bool = False, upright: bool = True, still: bool = True,
+        fallen: bool = False, upright: bool = True, still: bool = True, settled: bool = True,
     ) -> str:
         """Advance the machine. `feet_down`: the limbs are still (partly) on the ground after the
         support posture; no start until they are up, or the wheel would drive against their grip.
         `fallen`: has_fallen() of this tick; the fallen mode is left only by a reset.
         `upright`: the standstill DCM is near rest (ModeConfig.start_dcm_max_m); `still`: the yaw
         rate is below ModeConfig.start_yaw_rate_max_rps. A start waits for both, and `start_wait`
-        says which it waits for (the state's `start_wait`, shown by the dashboard)."""
+        says which it waits for (the state's `start_wait`, shown by the dashboard). `settled`:
+        upright and still within the wider bounds of ModeConfig.start_abort_margin, which a start
+        not yet turned must keep (start_waits_until_turned)."""
         c = self.config
         m = self.mode
         self.start_wait = None
@@ -99,7 +101,7 @@ class ModeMachine:
         elif m == TRANSITION and self.direction == "start":
             if not wants_motion and v_ox_mps < c.locomotion_off_speed_mps:
                 self.direction = "stop"
-            elif c.start_waits_until_turned and abs(delta_r_rad) > c.locomotion_on_steer_rad and not (upright and still):
+            elif c.start_waits_until_turned and abs(delta_r_rad) > c.locomotion_on_steer_rad and not settled:
                 # Not yet turned, the start is not yet committed (ours, twelfth session): a lean or a
                 # spin that comes while the wheel still points sideways sends it back to standstill
                 # to wait, as a start from there does; swung on, the wheel crossed delta_r = 0 with no

@@ -1,5 +1,5 @@
 """Controller configurations for ablation tests: the fifth session's controller, with chosen
-additions of the sixth to eleventh sessions turned back on (control/README.md, "Additions for riders")."""
+additions of the sixth to thirteenth sessions turned back on (control/README.md, "Additions for riders")."""
 
 from __future__ import annotations
 
@@ -12,7 +12,8 @@ from control.config import BalanceConfig, ControlConfig, EnvelopeConfig, ModeCon
 def controller_without(clamp_drive: bool = True, yaw_wait: bool = True, roll_brake: bool = True,
                        spin_limit: bool = True, steer_rate: bool = True, lean_room: bool = True,
                        still_start: bool = True, restart_wait: bool = True,
-                       ground_speed: bool = True, lean_memory: bool = True, clamp_crab: bool = True) -> ControlConfig:
+                       ground_speed: bool = True, lean_memory: bool = True, clamp_crab: bool = True,
+                       early_handover: bool = True, turned_start: bool = True) -> ControlConfig:
     """The default controller with the named additions taken out (True = taken out).
 
     spin_limit and steer_rate are the seventh session's (a standstill lean request gives way to the
@@ -23,7 +24,10 @@ def controller_without(clamp_drive: bool = True, yaw_wait: bool = True, roll_bra
     a stop asked to go again or a stall, waits as a start from standstill does). ground_speed is
     the tenth's (the mode machine reads the rear wheel's speed slew-limited to what a wheel on the
     ground can do). lean_memory and clamp_crab are the eleventh's (the speed limit remembers the
-    largest lean held; the front wheel crabs with the rear at its clamp)."""
+    largest lean held; the front wheel crabs with the rear at its clamp). early_handover and
+    turned_start are the twelfth's, the default since the thirteenth (the locomotion law takes a
+    start over from 0.2 m/s with the wheel up to its clamp, not from 0.4; until the wheel has
+    turned, a start goes back to a stop when the body leaves twice the wait's bounds)."""
     balance, envelope, mode = BalanceConfig(), EnvelopeConfig(), ModeConfig()
     if lean_room:
         envelope = dataclasses.replace(envelope, held_disturbance_share=0.8)
@@ -37,6 +41,10 @@ def controller_without(clamp_drive: bool = True, yaw_wait: bool = True, roll_bra
         envelope = dataclasses.replace(envelope, lean_memory_share=0.0)
     if clamp_crab:
         balance = dataclasses.replace(balance, clamp_crab=False)
+    if early_handover:
+        mode = dataclasses.replace(mode, locomotion_on_fast_speed_mps=0.4)
+    if turned_start:
+        mode = dataclasses.replace(mode, start_waits_until_turned=False)
     if spin_limit:
         balance = dataclasses.replace(balance, standstill_spin_max_rps=0.0)
     if steer_rate:
@@ -51,7 +59,7 @@ def controller_without(clamp_drive: bool = True, yaw_wait: bool = True, roll_bra
 
 
 ADDITIONS = ("clamp_drive", "yaw_wait", "roll_brake", "spin_limit", "steer_rate", "lean_room", "still_start",
-             "restart_wait", "ground_speed", "lean_memory", "clamp_crab")
+             "restart_wait", "ground_speed", "lean_memory", "clamp_crab", "early_handover", "turned_start")
 
 
 def default_without(*names: str) -> ControlConfig:
@@ -60,22 +68,3 @@ def default_without(*names: str) -> ControlConfig:
     if unknown:
         raise ValueError(f"unknown additions {sorted(unknown)}; known: {ADDITIONS}")
     return controller_without(**{a: a in names for a in ADDITIONS})
-
-
-OPT_IN = ("early_handover", "turned_start")  # the twelfth session's, off by default
-
-
-def with_opt_in(*names: str) -> ControlConfig:
-    """The default controller with the named opt-in additions of the twelfth session turned on:
-    early_handover (the locomotion law takes a start over from its own lowest speed with the rear
-    wheel up to its clamp) and turned_start (until the wheel has turned, a start goes back to a
-    stop when the body stops being upright or still)."""
-    unknown = set(names) - set(OPT_IN)
-    if unknown:
-        raise ValueError(f"unknown opt-in additions {sorted(unknown)}; known: {OPT_IN}")
-    mode = ModeConfig()
-    if "early_handover" in names:
-        mode = dataclasses.replace(mode, locomotion_on_fast_speed_mps=mode.locomotion_on_speed_mps)
-    if "turned_start" in names:
-        mode = dataclasses.replace(mode, start_waits_until_turned=True)
-    return ControlConfig(mode=mode)

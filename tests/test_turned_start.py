@@ -1,4 +1,4 @@
-"""Opt-in (twelfth session, issue 15; control/README.md, "Additions for riders"): until the rear
+"""Ours (twelfth session, the default since the thirteenth; issue 15; control/README.md, "Additions for riders"): until the rear
 wheel has turned, a start is not committed. A start leaves standstill with the rear wheel sideways
 (delta_r = +-pi/2). A lean thrown as the throttle opens asks the support to accelerate toward the
 side the wheel does not point to, and the transition's vectoring swings the wheel through
@@ -8,16 +8,20 @@ hold at the rear steer's clamp."""
 
 from __future__ import annotations
 
+import dataclasses
+
 import pytest
 
-from ablations import with_opt_in
+from ablations import default_without
 from control.config import ControlConfig
 from control.mode import HALF_PI, LOCOMOTION, STANDSTILL, TRANSITION, ModeMachine
 from twin.campaign.ride import ride_seed, run_ride
+from twin.scenarios.library import SpeedRider
+from twin.scenarios.recorder import Recorder
+from twin.twin import Twin
 
-# With the early handover too, as the twelfth session's campaign rode it.
-TURNED = with_opt_in("early_handover", "turned_start")
-EARLY = with_opt_in("early_handover")
+TURNED = ControlConfig()  # the default: with the early handover too, as the campaigns rode it
+EARLY = default_without("turned_start")
 
 
 def _starting(c) -> ModeMachine:
@@ -30,10 +34,44 @@ def _starting(c) -> ModeMachine:
 def test_a_start_whose_body_stops_being_upright_or_still_before_the_wheel_has_turned_goes_back_to_standstill(upright, still):
     c = TURNED.mode
     m = _starting(c)
-    m.update(True, 0.05, 1.0, upright=upright, still=still)
+    m.update(True, 0.05, 1.0, upright=upright, still=still, settled=False)
     assert m.mode == TRANSITION and m.direction == "stop"
     assert m.update(True, 0.0, HALF_PI, upright=upright, still=still) == STANDSTILL
     assert m.start_wait == ("lean" if not upright else "spin")  # ... and waits there, saying why
+
+
+def test_a_start_whose_body_leaves_the_waits_bounds_but_stays_within_the_aborts_wider_ones_goes_on():
+    c = TURNED.mode
+    assert c.start_abort_margin > 1.0
+    m = _starting(c)
+    m.update(True, 0.05, 1.0, upright=False, still=False, settled=True)
+    assert m.mode == TRANSITION and m.direction == "start"
+
+
+def _cant_start(control: ControlConfig) -> list[str]:
+    """Stand 4 s on the 2 deg cant, then ask for 1.5 m/s: the directions the start takes until
+    locomotion (or 4 s)."""
+    tw = Twin(rider=True, seed=0, terrain="cross_slope", terrain_angle_rad=0.035, control=control)
+    rider = SpeedRider(tw)
+    rec = Recorder(tw)
+    rec.run(4.0, rider)
+    rider.v_target = 1.5
+    directions = []
+    while tw.time_s < 8.0 and tw.state()["mode"] != LOCOMOTION:
+        rec.run(0.01, rider)
+        if tw.state()["mode"] == TRANSITION and tw.controller.modes.direction not in directions[-1:]:
+            directions.append(tw.controller.modes.direction)
+    return directions + [tw.state()["mode"]]
+
+
+def test_on_the_cant_a_start_goes_at_once_where_the_waits_own_bounds_sent_it_back():
+    """On the 2 deg cant the standing robot leans on the road and turns slowly. With the abort at
+    the wait's own bounds (the twelfth session's) its start went back twice and went only 2.2 s
+    later, while the robot turned on (1.0 rad instead of 0.5 at 1.5 m/s; the cant run then
+    crossed the slope 57 deg off its fall line). At twice them, it goes at once."""
+    assert _cant_start(TURNED) == ["start", LOCOMOTION]
+    at_1x = dataclasses.replace(TURNED, mode=dataclasses.replace(TURNED.mode, start_abort_margin=1.0))
+    assert _cant_start(at_1x)[:3] == ["start", "stop", "start"]
 
 
 def test_once_the_wheel_has_turned_the_start_goes_on_whatever_the_body_does():
