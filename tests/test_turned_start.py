@@ -15,6 +15,7 @@ import pytest
 from ablations import default_without
 from control.config import ControlConfig
 from control.mode import HALF_PI, LOCOMOTION, STANDSTILL, TRANSITION, ModeMachine
+from twin.campaign.profiles import speed_holder_throttle
 from twin.campaign.ride import ride_seed, run_ride
 from twin.scenarios.library import SpeedRider
 from twin.scenarios.recorder import Recorder
@@ -46,6 +47,32 @@ def test_a_start_whose_body_leaves_the_waits_bounds_but_stays_within_the_aborts_
     m = _starting(c)
     m.update(True, 0.05, 1.0, upright=False, still=False, settled=True)
     assert m.mode == TRANSITION and m.direction == "start"
+
+
+def _full_throttle_start(control: ControlConfig) -> tuple[list[str], float]:
+    """Full throttle from t = 0 (test_attitude's ride, seed 0): the directions of the start, and
+    when locomotion begins."""
+    tw = Twin(seed=0, control=control)
+    st = tw.reset()
+    directions = []
+    while st["mode"] != LOCOMOTION and st["t"] < 2.0:
+        tw.set_rider(throttle=speed_holder_throttle(1.5, st["v_ox_mps"], 0.5))
+        st = tw.step(0.01)
+        if st["mode"] == TRANSITION and tw.controller.modes.direction not in directions[-1:]:
+            directions.append(tw.controller.modes.direction)
+    return directions, st["t"]
+
+
+def test_a_plain_full_throttle_start_is_not_sent_back_by_its_own_motion():
+    """The start's own motion passes the wait's 0.015 m DCM bound for a tick (at 0.14 s, with the
+    wheel at 0.9 rad). With the abort at the wait's own bounds the start went back twice and
+    reached locomotion at 0.65 s; at twice them it goes on, at 0.31 s, as without the turned start."""
+    directions, t_loco = _full_throttle_start(TURNED)
+    assert directions == ["start"]
+    assert t_loco == pytest.approx(_full_throttle_start(EARLY)[1], abs=0.005)
+    at_1x = dataclasses.replace(TURNED, mode=dataclasses.replace(TURNED.mode, start_abort_margin=1.0))
+    directions_1x, t_loco_1x = _full_throttle_start(at_1x)
+    assert "stop" in directions_1x and t_loco_1x > t_loco + 0.2
 
 
 def _cant_start(control: ControlConfig) -> list[str]:
