@@ -1,11 +1,11 @@
 """The balance mode state machine (paper Sec. IV and Fig. control_mode; the figure is missing).
 
     standstill --(motion requested)--> transition(start) --(V_ox and |delta_r| in range)--> locomotion
-    transition (either direction) --(V_ox >= 0.2 m/s, |delta_r| <= 0.6 rad; or >= 0.4 m/s, <= 0.9 rad)--> locomotion
+    transition (either direction) --(V_ox >= 0.2 m/s, |delta_r| <= 0.9 rad: the locomotion clamp)--> locomotion
     locomotion --(no drive, V_ox low)--> transition(stop) --(|delta_r| = pi/2)--> standstill
     locomotion --(drive, but V_ox < 0.08 m/s: stalled)--> transition(start), or (stop) until upright and still
     transition(stop) --(motion requested, upright and still)--> transition(start)
-    transition(start) --(opt-in: not upright or not still, |delta_r| > 0.6 rad)--> transition(stop)
+    transition(start) --(past twice the wait's bounds while |delta_r| > 0.6 rad)--> transition(stop)
     standstill <--(support requested / released)--> support
     any --(|phi_b| >= 0.25 rad, or past the outriggers and still rolling over)--> fallen (until reset)
 
@@ -105,7 +105,9 @@ class ModeMachine:
                 # Not yet turned, the start is not yet committed (ours, twelfth session): a lean or a
                 # spin that comes while the wheel still points sideways sends it back to standstill
                 # to wait, as a start from there does; swung on, the wheel crossed delta_r = 0 with no
-                # lateral authority and the locomotion law got the body already thrown.
+                # lateral authority and the locomotion law got the body already thrown. Only past
+                # twice the wait's bounds (`settled`, thirteenth session): a start's own motion
+                # crosses them for a tick.
                 self.direction = "stop"
         elif m == TRANSITION and self.direction == "stop":
             # Going again before the stop has ended waits as a start from standstill does (ours);
