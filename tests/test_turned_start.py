@@ -23,6 +23,8 @@ from twin.twin import Twin
 
 TURNED = ControlConfig()  # the default: with the early handover too, as the campaigns rode it
 EARLY = default_without("turned_start")
+# The twelfth session's abort, at the start wait's own bounds: the counter-case of the thirteenth's.
+AT_1X = dataclasses.replace(TURNED, mode=dataclasses.replace(TURNED.mode, start_abort_margin=1.0))
 
 
 def _starting(c) -> ModeMachine:
@@ -49,18 +51,24 @@ def test_a_start_whose_body_leaves_the_waits_bounds_but_stays_within_the_aborts_
     assert m.mode == TRANSITION and m.direction == "start"
 
 
-def _full_throttle_start(control: ControlConfig) -> tuple[list[str], float]:
-    """Full throttle from t = 0 (test_attitude's ride, seed 0): the directions of the start, and
-    when locomotion begins."""
-    tw = Twin(seed=0, control=control)
-    st = tw.reset()
+def _start_directions(tw: Twin, rider, until_s: float) -> tuple[list[str], float]:
+    """Step `tw` 10 ms at a time, `rider(state)` setting the inputs, until locomotion or `until_s`:
+    the directions its start took on the way, and when it ended."""
+    st = tw.state()
     directions = []
-    while st["mode"] != LOCOMOTION and st["t"] < 2.0:
-        tw.set_rider(throttle=speed_holder_throttle(1.5, st["v_ox_mps"], 0.5))
+    while st["mode"] != LOCOMOTION and st["t"] < until_s:
+        rider(st)
         st = tw.step(0.01)
         if st["mode"] == TRANSITION and tw.controller.modes.direction not in directions[-1:]:
             directions.append(tw.controller.modes.direction)
     return directions, st["t"]
+
+
+def _full_throttle_start(control: ControlConfig) -> tuple[list[str], float]:
+    """Full throttle from t = 0 (test_attitude's ride, seed 0)."""
+    tw = Twin(seed=0, control=control)
+    tw.reset()
+    return _start_directions(tw, lambda st: tw.set_rider(throttle=speed_holder_throttle(1.5, st["v_ox_mps"], 0.5)), 2.0)
 
 
 def test_a_plain_full_throttle_start_is_not_sent_back_by_its_own_motion():
@@ -70,25 +78,19 @@ def test_a_plain_full_throttle_start_is_not_sent_back_by_its_own_motion():
     directions, t_loco = _full_throttle_start(TURNED)
     assert directions == ["start"]
     assert t_loco == pytest.approx(_full_throttle_start(EARLY)[1], abs=0.005)
-    at_1x = dataclasses.replace(TURNED, mode=dataclasses.replace(TURNED.mode, start_abort_margin=1.0))
-    directions_1x, t_loco_1x = _full_throttle_start(at_1x)
+    directions_1x, t_loco_1x = _full_throttle_start(AT_1X)
     assert "stop" in directions_1x and t_loco_1x > t_loco + 0.2
 
 
-def _cant_start(control: ControlConfig) -> list[str]:
-    """Stand 4 s on the 2 deg cant, then ask for 1.5 m/s: the directions the start takes until
-    locomotion (or 4 s)."""
+def _cant_start(control: ControlConfig) -> tuple[list[str], str]:
+    """Stand 4 s on the 2 deg cant, then ask for 1.5 m/s: the directions the start takes, and the
+    mode at locomotion or 4 s later."""
     tw = Twin(rider=True, seed=0, terrain="cross_slope", terrain_angle_rad=0.035, control=control)
     rider = SpeedRider(tw)
-    rec = Recorder(tw)
-    rec.run(4.0, rider)
+    Recorder(tw).run(4.0, rider)
     rider.v_target = 1.5
-    directions = []
-    while tw.time_s < 8.0 and tw.state()["mode"] != LOCOMOTION:
-        rec.run(0.01, rider)
-        if tw.state()["mode"] == TRANSITION and tw.controller.modes.direction not in directions[-1:]:
-            directions.append(tw.controller.modes.direction)
-    return directions + [tw.state()["mode"]]
+    directions, _ = _start_directions(tw, rider, 8.0)
+    return directions, tw.state()["mode"]
 
 
 def test_on_the_cant_a_start_goes_at_once_where_the_waits_own_bounds_sent_it_back():
@@ -96,9 +98,8 @@ def test_on_the_cant_a_start_goes_at_once_where_the_waits_own_bounds_sent_it_bac
     the wait's own bounds (the twelfth session's) its start went back twice and went only 2.2 s
     later, while the robot turned on (1.0 rad instead of 0.5 at 1.5 m/s; the cant run then
     crossed the slope 57 deg off its fall line). At twice them, it goes at once."""
-    assert _cant_start(TURNED) == ["start", LOCOMOTION]
-    at_1x = dataclasses.replace(TURNED, mode=dataclasses.replace(TURNED.mode, start_abort_margin=1.0))
-    assert _cant_start(at_1x)[:3] == ["start", "stop", "start"]
+    assert _cant_start(TURNED) == (["start"], LOCOMOTION)
+    assert _cant_start(AT_1X)[0][:3] == ["start", "stop", "start"]
 
 
 def test_once_the_wheel_has_turned_the_start_goes_on_whatever_the_body_does():
