@@ -46,6 +46,8 @@ class RobotGeometry:
         outrigger_rad: roll at which the outriggers touch.
         m_lateral_rear_kg: effective mass for a lateral force at the rear contact.
         m_forward_kg: effective mass for the forward drive.
+        full_lean_d_mps2: the running model's disturbance d (Eq. (state_eq_run)) of the rider's full
+            lean held still, g dy / h with dy the CoG's lateral shift (0 riderless).
     """
 
     m_kg: float
@@ -63,6 +65,7 @@ class RobotGeometry:
     m_forward_kg: float
     outrigger_rad: float = OUTRIGGER_LIMIT_RAD
     imu_height_m: float = 0.0  # the IMU above the wheels' contact line (for the attitude estimator)
+    full_lean_d_mps2: float = 0.0
 
 
 @dataclasses.dataclass(frozen=True)
@@ -254,6 +257,13 @@ class EnvelopeConfig:
     # eleventh session).
     lean_memory_share: float = 1.0
     lean_memory_s: float = 30.0
+    # The memory's prior (ours, fourteenth session): each ride begins as if the rider it was told of
+    # had just held a full lean (this share of RobotGeometry.full_lean_d_mps2: 0.116 m/s^2 for the
+    # nominal 70 kg rider), fading as any remembered lean does. A newcomer's first full lean thrown at
+    # 1.6-2.2 m/s was all eleven of the thirteenth campaign's newcomer contacts, six in the first 11
+    # s, while the memory had seen nothing: the top speed now rises from 1.76 m/s to the paper's
+    # 2.2 m/s over the first ~20 s instead (docs/ROBUSTNESS.md, fourteenth session). 0: off.
+    lean_memory_prior_share: float = 1.0
     p1yd_rate_max_mps: float = 0.25  # the remote's P1yd: full range (0.065 m) in 0.26 s
     # Feed delta_f into the observer's model (Eq. (V_by_DOB)), so the VEF does not
     # amplify the rider's own steering (False: the paper's footnote read literally).

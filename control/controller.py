@@ -134,6 +134,7 @@ class Controller:
             steer_rate_accel_max_mps2=e.steer_rate_accel_max_mps2,
             held_disturbance_share=e.held_disturbance_share,
             lean_memory_share=e.lean_memory_share, lean_memory_s=e.lean_memory_s,
+            lean_memory_prior_mps2=e.lean_memory_prior_share * geometry.full_lean_d_mps2,
         )
         if config.attitude_source not in ("imu", "estimator"):
             raise ValueError(f"attitude_source must be 'imu' or 'estimator', got {config.attitude_source!r}")

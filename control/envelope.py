@@ -217,7 +217,8 @@ class Envelope:
                  disturbance_filter_s: float, min_speed_mps: float, p1yd_rate_max_mps: float,
                  rear_steer_ss_max_rad: float, steer_budget_share: float = 1.0,
                  steer_rate_accel_max_mps2: float = math.inf, *, held_disturbance_share: float,
-                 lean_memory_share: float = 0.0, lean_memory_s: float = 0.0) -> None:
+                 lean_memory_share: float = 0.0, lean_memory_s: float = 0.0,
+                 lean_memory_prior_mps2: float = 0.0) -> None:
         self.omega, self.l, self.l_f, self.l_eq = omega_rps, l_m, l_f_m, l_eq_m
         self.lambda1, self.lambda2 = lambda1, lambda2
         self.roll_budget_rad = roll_budget_rad
@@ -234,13 +235,14 @@ class Envelope:
         self.steer_rate_accel_max_mps2 = steer_rate_accel_max_mps2  # EnvelopeConfig.steer_rate_accel_max_mps2
         self.held_disturbance_share = held_disturbance_share  # EnvelopeConfig.held_disturbance_share
         self.lean_memory_share, self.lean_memory_s = lean_memory_share, lean_memory_s  # EnvelopeConfig (0: off)
+        self.lean_memory_prior_mps2 = lean_memory_prior_mps2  # where the memory starts (EnvelopeConfig.lean_memory_prior_share)
         self.reset()
 
     def reset(self) -> None:
         self.delta_f_rad = 0.0
         self.delta_f_rate_rps = 0.0
         self.d_slow_mps2 = 0.0
-        self.d_peak_mps2 = 0.0  # remember_disturbance
+        self.d_peak_mps2 = self.lean_memory_prior_mps2  # remember_disturbance; a ride begins with its prior
         self._fade_dt, self._fade = None, 0.0  # its per-tick fade, cached per dt
         self.p1yd_m = 0.0
         self.status = EnvelopeStatus(self.roll_budget_rad, self.front_steer_max_rad)

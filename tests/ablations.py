@@ -1,5 +1,5 @@
 """Controller configurations for ablation tests: the fifth session's controller, with chosen
-additions of the sixth to thirteenth sessions turned back on (control/README.md, "Additions for riders")."""
+additions of the sixth to fourteenth sessions turned back on (control/README.md, "Additions for riders")."""
 
 from __future__ import annotations
 
@@ -13,7 +13,8 @@ def controller_without(clamp_drive: bool = True, yaw_wait: bool = True, roll_bra
                        spin_limit: bool = True, steer_rate: bool = True, lean_room: bool = True,
                        still_start: bool = True, restart_wait: bool = True,
                        ground_speed: bool = True, lean_memory: bool = True, clamp_crab: bool = True,
-                       early_handover: bool = True, turned_start: bool = True) -> ControlConfig:
+                       early_handover: bool = True, turned_start: bool = True,
+                       lean_prior: bool = True) -> ControlConfig:
     """The default controller with the named additions taken out (True = taken out).
 
     spin_limit and steer_rate are the seventh session's (a standstill lean request gives way to the
@@ -27,7 +28,8 @@ def controller_without(clamp_drive: bool = True, yaw_wait: bool = True, roll_bra
     largest lean held; the front wheel crabs with the rear at its clamp). early_handover and
     turned_start are the twelfth's, the default since the thirteenth (the locomotion law takes a
     start over from 0.2 m/s with the wheel up to its clamp, not from 0.4; until the wheel has
-    turned, a start goes back to a stop when the body leaves twice the wait's bounds)."""
+    turned, a start goes back to a stop when the body leaves twice the wait's bounds). lean_prior is
+    the fourteenth's (the lean memory begins each ride at the told-of rider's full lean)."""
     balance, envelope, mode = BalanceConfig(), EnvelopeConfig(), ModeConfig()
     if lean_room:
         envelope = dataclasses.replace(envelope, held_disturbance_share=0.8)
@@ -39,6 +41,8 @@ def controller_without(clamp_drive: bool = True, yaw_wait: bool = True, roll_bra
         mode = dataclasses.replace(mode, ground_wheel_accel_margin=0.0)
     if lean_memory:
         envelope = dataclasses.replace(envelope, lean_memory_share=0.0)
+    if lean_prior:
+        envelope = dataclasses.replace(envelope, lean_memory_prior_share=0.0)
     if clamp_crab:
         balance = dataclasses.replace(balance, clamp_crab=False)
     if early_handover:
@@ -59,7 +63,7 @@ def controller_without(clamp_drive: bool = True, yaw_wait: bool = True, roll_bra
 
 
 ADDITIONS = ("clamp_drive", "yaw_wait", "roll_brake", "spin_limit", "steer_rate", "lean_room", "still_start",
-             "restart_wait", "ground_speed", "lean_memory", "clamp_crab", "early_handover", "turned_start")
+             "restart_wait", "ground_speed", "lean_memory", "clamp_crab", "early_handover", "turned_start", "lean_prior")
 
 
 def default_without(*names: str) -> ControlConfig:

@@ -42,6 +42,7 @@ def robot_geometry(model: mujoco.MjModel, table: TableI | None = None) -> RobotG
         m_forward_kg=t.m_forward_kg,
         outrigger_rad=t.outrigger_angle_rad,
         imu_height_m=_imu_height_m(model),
+        full_lean_d_mps2=_full_lean_d_mps2(model, t),
     )
 
 
@@ -51,3 +52,24 @@ def _imu_height_m(model: mujoco.MjModel) -> float:
     mujoco.mj_resetDataKeyframe(model, data, model.keyframe("home").id)
     mujoco.mj_kinematics(model, data)
     return float(data.site_xpos[model.site("imu").id][2])
+
+
+def _full_lean_d_mps2(model: mujoco.MjModel, t: TableI) -> float:
+    """The running model's d of the rider's full lean held still (RobotGeometry.full_lean_d_mps2).
+
+    A CoG shifted dy sideways at height h tilts the pendulum's weight by dy / h: in Eq.
+    (state_eq_run) that is d = omega^2 l_eq dy / h = g dy / h. The lean joint goes to its range's
+    end from the home keyframe.
+    """
+    if not t.rider_present:
+        return 0.0
+    data = mujoco.MjData(model)
+    lean = model.joint("rider_lean")
+    shifts = []
+    for angle in (0.0, float(lean.range[1])):
+        mujoco.mj_resetDataKeyframe(model, data, model.keyframe("home").id)
+        data.qpos[lean.qposadr[0]] = angle
+        mujoco.mj_kinematics(model, data)
+        mujoco.mj_comPos(model, data)
+        shifts.append(float(data.subtree_com[0][1]))
+    return t.g_mps2 * abs(shifts[1] - shifts[0]) / t.h_m
