@@ -57,6 +57,17 @@ def first_seconds(t_s: np.ndarray, control: ControlConfig) -> np.ndarray:
     return np.array(out)
 
 
+def _speed_axes(ax, xlabel: str, x_max: float, legend_loc: str, title: str) -> None:
+    """A speed-limit panel's axes (0-2.4 m/s), one per panel."""
+    ax.set_xlabel(xlabel)
+    ax.set_ylabel("speed limit, m/s")
+    ax.set_ylim(0.0, 2.4)
+    ax.set_xlim(0.0, x_max)
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=8, loc=legend_loc)
+    ax.set_title(title, fontsize=10)
+
+
 def main(out: Path = Path(__file__).with_name("lean_memory.png")) -> Path:
     d = np.linspace(0.0, 0.22, 221)
     held, remembered = curves(d)
@@ -69,13 +80,8 @@ def main(out: Path = Path(__file__).with_name("lean_memory.png")) -> Path:
         ax.annotate(f"{kg} kg, full lean", (dk, v), textcoords="offset points", xytext=(6, 6), fontsize=8)
     ax.axhline(ControlConfig().gait.v_th_mps, color="0.5", lw=0.8, ls=":")
     ax.text(0.003, ControlConfig().gait.v_th_mps + 0.03, "trot / gallop, v_th = 1.5 m/s", fontsize=8, color="0.35")
-    ax.set_xlabel("disturbance d (slow part of the observer's estimate), m/s²")
-    ax.set_ylabel("speed limit, m/s")
-    ax.set_ylim(0.0, 2.4)
-    ax.set_xlim(0.0, 0.22)
-    ax.grid(alpha=0.3)
-    ax.legend(fontsize=8, loc="upper right")
-    ax.set_title("The speed the envelope allows (paper top speed 2.2 m/s)", fontsize=10)
+    _speed_axes(ax, "disturbance d (slow part of the observer's estimate), m/s²", 0.22, "upper right",
+                "The speed the envelope allows (paper top speed 2.2 m/s)")
     prior = ControlConfig().envelope.lean_memory_prior_share * nominal_geometry(True, 70.0).full_lean_d_mps2
     ax.axvline(prior, color="tab:green", lw=1, ls="-.")
     ax.text(prior + 0.002, 0.15, f"prior: 70 kg full lean\n(g dy / h = {prior:.3f})", fontsize=8, color="tab:green")
@@ -85,13 +91,7 @@ def main(out: Path = Path(__file__).with_name("lean_memory.png")) -> Path:
     ax_t.plot(t, first_seconds(t, c), color="tab:green", lw=2, label="with the prior (fourteenth session)")
     ax_t.plot(t, first_seconds(t, without), color="tab:blue", lw=2, ls="--", label="memory starting at 0 (eleventh)")
     ax_t.axhline(c.gait.v_th_mps, color="0.5", lw=0.8, ls=":")
-    ax_t.set_xlabel("time since the ride began, no lean, s")
-    ax_t.set_ylabel("speed limit, m/s")
-    ax_t.set_ylim(0.0, 2.4)
-    ax_t.set_xlim(0.0, 40.0)
-    ax_t.grid(alpha=0.3)
-    ax_t.legend(fontsize=8, loc="lower right")
-    ax_t.set_title("A ride's first seconds, before any lean", fontsize=10)
+    _speed_axes(ax_t, "time since the ride began, no lean, s", 40.0, "lower right", "A ride's first seconds, before any lean")
     fig.tight_layout()
     fig.savefig(out)
     plt.close(fig)

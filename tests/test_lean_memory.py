@@ -91,11 +91,7 @@ LEAN_AT_SPEED_RIDES = [(35, 6.0, 4.87), (14, 12.0, 9.15)]
 
 @pytest.mark.parametrize("index,seconds,contact_s", LEAN_AT_SPEED_RIDES)
 def test_a_full_lean_thrown_at_speed_stays_off_the_outriggers_once_a_lean_has_been_held(index, seconds, contact_s):
-    seed = ride_seed("aggressive", index)
-    without = run_ride("aggressive", seed, seconds, keep_trace="never", control=default_without("lean_memory"))
-    assert without["first_contact_t"] == pytest.approx(contact_s, abs=0.05)
-    with_it = run_ride("aggressive", seed, seconds, keep_trace="never")
-    assert with_it["contact_free"] and not with_it["capsized"]
+    _touches_without_and_rides_free_with("aggressive", index, seconds, contact_s, "lean_memory")
 
 
 # Campaign rides of `newcomer` whose first outrigger contact, without the memory's prior, was the
@@ -105,8 +101,13 @@ FIRST_LEAN_RIDES = [(44, 8.0, 3.83), (100, 8.0, 4.70)]
 
 @pytest.mark.parametrize("index,seconds,contact_s", FIRST_LEAN_RIDES)
 def test_a_newcomers_first_full_lean_at_speed_stays_off_the_outriggers(index, seconds, contact_s):
-    seed = ride_seed("newcomer", index)
-    without = run_ride("newcomer", seed, seconds, keep_trace="never", control=default_without("lean_prior"))
+    _touches_without_and_rides_free_with("newcomer", index, seconds, contact_s, "lean_prior")
+
+
+def _touches_without_and_rides_free_with(profile, index, seconds, contact_s, addition):
+    """The campaign ride touches at contact_s with `addition` taken out, and rides contact-free with it."""
+    seed = ride_seed(profile, index)
+    without = run_ride(profile, seed, seconds, keep_trace="never", control=default_without(addition))
     assert without["first_contact_t"] == pytest.approx(contact_s, abs=0.05)
-    with_it = run_ride("newcomer", seed, seconds, keep_trace="never")
+    with_it = run_ride(profile, seed, seconds, keep_trace="never")
     assert with_it["contact_free"] and not with_it["capsized"]
