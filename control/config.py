@@ -185,6 +185,20 @@ class BalanceConfig:
     # wheels turned one way move the support sideways without the yaw whose outward push a turned
     # rear wheel alone brings (V_oy = (L_f/L) V_ry + (L_r/L) V_ox delta_f, r = (V_ox delta_f - V_ry)/L).
     clamp_crab: bool = True
+    # ... and the rider's steer away from the crab's side is held at 0 while it acts (ours, fifteenth
+    # session): turned against the rear wheel, the front wheel moves the support back, V_oy's
+    # (L_r/L) V_ox delta_f, and tightens the yaw. At a crawl the envelope allows the whole range
+    # (V_ox^2/L is small), and a full steer cancelled the crab in 9 of 12 aggressive contacts at 0.41-0.57 m/s.
+    clamp_crab_holds_steer: bool = True
+    # Ours (Controller._rear_steer_and_fore_aft, fifteenth session): held at that clamp at a crawl,
+    # the clamp widens at clamp_widen_rate_rps up to clamp_widen_max_rad more, and narrows at the
+    # same rate when the law lets go or the robot is faster. The clamp drive holds such a crawl
+    # near 0.55 m/s, where the rear wheel at 0.9 rad holds |omega xi + d| only to
+    # V_ox (L_f omega - V_ox) tan(delta_r) / L: tan 1.1 / tan 0.9 = 1.6x more. A wider clamp at
+    # once let a lean flipped at 0.5-0.8 m/s swing the wheel to 1.1 rad (aggressive 0-39: 38 -> 28).
+    clamp_widen_max_rad: float = 0.2
+    clamp_widen_rate_rps: float = 0.2
+    clamp_widen_below_mps: float = 0.6
     min_rolling_speed_mps: float = 0.15  # |R_r omega_r cos delta_r| floor in the steering law
     wheel_accel_filter_hz: float = 20.0  # low-pass for omega_r dot
 

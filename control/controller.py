@@ -174,6 +174,7 @@ class Controller:
         self.ground_wheel_rps: float | None = None  # estimation.ground_wheel_speed
         self.at_clamp = False  # the rear steer at its clamp with the law pushing into it (this tick)
         self.crab_rad = 0.0  # the front steer _clamp_crab adds
+        self.clamp_widen_rad = 0.0  # how far the rear steer's clamp has widened (BalanceConfig.clamp_widen_max_rad)
         self._alpha_dt, self._alpha = None, 0.0
         self.limb_clock_s = 0.0
         self.limb_elapsed_s = 0.0
@@ -275,7 +276,7 @@ class Controller:
             self.vef.reset(e.v_by_mps)
             self._fr_active = False  # the front-and-rear law starts afresh (Controller._front_rear_active)
             self.rear_steer_target_rad = e.delta_r_rad
-            self.crab_rad = 0.0
+            self.crab_rad = self.clamp_widen_rad = 0.0
         return mode
 
     def _locomotion(self, e: Estimate, d: inputs.Demand, front_steer_rad: float, dt_s: float) -> "LawOutput":
@@ -296,8 +297,9 @@ class Controller:
         d_ext = -self.vef.v_by_dob_mps2 - g.omega_rps**2 * self._p1yd_applied if c.vef_enabled else 0.0
         if c.locomotion_law == "front_rear" and self._front_rear_active(e):
             return self._locomotion_front_rear(e, d, dt_s)
+        steer = self._steer_beside_crab(d.steer)
         if c.envelope.enabled:
-            delta_f, p1yd, v_byd_vef = env.step(v_ox_gain, d.steer, d.p1yd_request_m, v_byd_vef, d_ext, dt_s,
+            delta_f, p1yd, v_byd_vef = env.step(v_ox_gain, steer, d.p1yd_request_m, v_byd_vef, d_ext, dt_s,
                                                 rider_lean_input=not d.use_remote)
         else:  # the paper's inputs as they come (the ablation of our envelope)
             delta_f, p1yd = inputs.front_steer_from_grip(d.steer, c.drive), d.p1yd_request_m
@@ -326,11 +328,16 @@ class Controller:
             u_mps2, g.r_r_m, e.omega_r_rps, self.wheel_accel_rps2, e.delta_r_rad,
             c.balance.min_rolling_speed_mps, c.balance.steer_rate_max_rps,
         )
-        lim = c.balance.locomotion_steer_max_rad
+        b = c.balance
+        lim = b.locomotion_steer_max_rad + self.clamp_widen_rad
         self.rear_steer_target_rad = max(-lim, min(lim, self.rear_steer_target_rad + rate * dt_s))
         # At the clamp with the law pushing on into it: the drive takes over (_with_clamp_drive).
-        self.at_clamp = (c.balance.clamp_drive and abs(self.rear_steer_target_rad) >= lim
-                         and rate * self.rear_steer_target_rad > 0.0)
+        pushing = abs(self.rear_steer_target_rad) >= lim and rate * self.rear_steer_target_rad > 0.0
+        self.at_clamp = b.clamp_drive and pushing
+        # Held there at a crawl the clamp widens; it narrows again at the same rate (BalanceConfig.clamp_widen_max_rad).
+        widen = pushing and e.v_ox_mps < b.clamp_widen_below_mps
+        step = b.clamp_widen_rate_rps * dt_s
+        self.clamp_widen_rad = min(b.clamp_widen_max_rad, self.clamp_widen_rad + step) if widen else max(0.0, self.clamp_widen_rad - step)
         self.tau_fore_aft_nm = (
             fore_aft.perturbation_torque(self.cpg.theta_rad, c.fore_aft.accel_amplitude_mps2, g.m_kg, g.r_r_m, self.duty_by_limb)
             if c.fore_aft.enabled and self.cpg.gait != "stop"
@@ -390,6 +397,14 @@ class Controller:
             demand *= front_rear.brake_share(cf, e.roll_rad)
         tau = inputs.speed_limited(demand + self.tau_fore_aft_nm, v_ox, self.v_limit_mps, c.drive)
         return LawOutput(u, 0.0, fr.delta_f_rad, self._p1y_target_m, self._with_clamp_drive(tau, u, e))
+
+    def _steer_beside_crab(self, steer: float) -> float:
+        """The rider's (or remote's) steer the envelope gets: 0 while the crab acts and the steer points
+        away from the rear wheel's side (BalanceConfig.clamp_crab_holds_steer, ours). `at_clamp` is the last tick's."""
+        b = self.config.balance
+        if b.clamp_crab and b.clamp_crab_holds_steer and self.at_clamp and steer * self.rear_steer_target_rad < 0.0:
+            return 0.0
+        return steer
 
     def _clamp_crab(self, delta_f_rad: float, dt_s: float) -> float:
         """The front steer while the rear steer is at its clamp (ours, BalanceConfig.clamp_crab): toward

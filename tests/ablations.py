@@ -1,5 +1,5 @@
 """Controller configurations for ablation tests: the fifth session's controller, with chosen
-additions of the sixth to fourteenth sessions turned back on (control/README.md, "Additions for riders")."""
+additions of the sixth to fifteenth sessions turned back on (control/README.md, "Additions for riders")."""
 
 from __future__ import annotations
 
@@ -14,7 +14,7 @@ def controller_without(clamp_drive: bool = True, yaw_wait: bool = True, roll_bra
                        still_start: bool = True, restart_wait: bool = True,
                        ground_speed: bool = True, lean_memory: bool = True, clamp_crab: bool = True,
                        early_handover: bool = True, turned_start: bool = True,
-                       lean_prior: bool = True) -> ControlConfig:
+                       lean_prior: bool = True, crab_holds_steer: bool = True, clamp_widen: bool = True) -> ControlConfig:
     """The default controller with the named additions taken out (True = taken out).
 
     spin_limit and steer_rate are the seventh session's (a standstill lean request gives way to the
@@ -29,7 +29,9 @@ def controller_without(clamp_drive: bool = True, yaw_wait: bool = True, roll_bra
     turned_start are the twelfth's, the default since the thirteenth (the locomotion law takes a
     start over from 0.2 m/s with the wheel up to its clamp, not from 0.4; until the wheel has
     turned, a start goes back to a stop when the body leaves twice the wait's bounds). lean_prior is
-    the fourteenth's (the lean memory begins each ride at the told-of rider's full lean)."""
+    the fourteenth's (the lean memory begins each ride at the told-of rider's full lean);
+    crab_holds_steer and clamp_widen the fifteenth's (while the crab acts the rider's steer away from
+    it is held at 0; held at the clamp at a crawl, the rear steer's clamp widens to 1.1 rad)."""
     balance, envelope, mode = BalanceConfig(), EnvelopeConfig(), ModeConfig()
     if lean_room:
         envelope = dataclasses.replace(envelope, held_disturbance_share=0.8)
@@ -45,6 +47,10 @@ def controller_without(clamp_drive: bool = True, yaw_wait: bool = True, roll_bra
         envelope = dataclasses.replace(envelope, lean_memory_prior_share=0.0)
     if clamp_crab:
         balance = dataclasses.replace(balance, clamp_crab=False)
+    if crab_holds_steer:
+        balance = dataclasses.replace(balance, clamp_crab_holds_steer=False)
+    if clamp_widen:
+        balance = dataclasses.replace(balance, clamp_widen_max_rad=0.0)
     if early_handover:
         mode = dataclasses.replace(mode, locomotion_on_fast_speed_mps=0.4)
     if turned_start:
@@ -63,7 +69,8 @@ def controller_without(clamp_drive: bool = True, yaw_wait: bool = True, roll_bra
 
 
 ADDITIONS = ("clamp_drive", "yaw_wait", "roll_brake", "spin_limit", "steer_rate", "lean_room", "still_start",
-             "restart_wait", "ground_speed", "lean_memory", "clamp_crab", "early_handover", "turned_start", "lean_prior")
+             "restart_wait", "ground_speed", "lean_memory", "clamp_crab", "early_handover", "turned_start", "lean_prior",
+             "crab_holds_steer", "clamp_widen")
 
 
 def default_without(*names: str) -> ControlConfig:
