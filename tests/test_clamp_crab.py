@@ -53,9 +53,10 @@ def test_without_the_crab_the_front_wheel_keeps_the_riders_steer_at_the_clamp():
 def test_a_crawl_at_the_clamp_after_a_brake_in_a_turn_stays_off_the_outriggers_with_the_crab():
     """Ride aggressive #4 (101 kg): braking from 0.9 m/s with the steer thrown the other way put the
     rear wheel at its clamp at 0.5 m/s; without the crab it sat there 1.5 s, the rider's steer took
-    the front wheel to 0.28 rad the other way, and it rolled onto an outrigger at 7.17 s."""
+    the front wheel to 0.28 rad the other way, and it rolled onto an outrigger at 7.17 s. The
+    fifteenth session's widening clamp saves this ride too, so both rides here are without it."""
     seed = ride_seed("aggressive", 4)
-    without = run_ride("aggressive", seed, 9.0, keep_trace="never", control=default_without("clamp_crab"))
+    without = run_ride("aggressive", seed, 9.0, keep_trace="never", control=default_without("clamp_crab", "clamp_widen"))
     assert without["first_contact_t"] == pytest.approx(7.17, abs=0.05)
-    with_it = run_ride("aggressive", seed, 9.0, keep_trace="never")
+    with_it = run_ride("aggressive", seed, 9.0, keep_trace="never", control=default_without("clamp_widen"))
     assert with_it["contact_free"] and not with_it["capsized"]
