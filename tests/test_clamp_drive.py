@@ -91,7 +91,11 @@ def test_the_state_says_when_the_drive_takes_over_at_the_clamp():
         env = state["envelope"]
         if "rear_steer" in env["limited"]:
             assert env["limiting"] and state["mode"] == "locomotion"
-            assert abs(tw.controller.rear_steer_target_rad) == pytest.approx(0.9)  # the rear steer held at its clamp
+            # The rear steer held at its clamp: 0.9 rad, widened at a crawl (BalanceConfig.clamp_widen_max_rad),
+            # within the tick's step (the target is clipped before the clamp moves).
+            b = ControlConfig().balance
+            clamp, step = b.locomotion_steer_max_rad + tw.controller.clamp_widen_rad, b.clamp_widen_rate_rps * 0.002
+            assert clamp - step - 1e-9 <= abs(tw.controller.rear_steer_target_rad) <= clamp + step + 1e-9
             said.append(state["t"])
     assert said, "the clamp drive never acted on this ride"
 

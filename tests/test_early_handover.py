@@ -44,9 +44,11 @@ def test_a_full_throttle_start_with_a_full_lean_and_full_steer_stays_off_the_out
     """Ride aggressive #10 (105 kg): a start at 19.1 s with a full lean and full steer held. Handed
     over at 0.47 m/s, the body had rolled 0.020 rad in the transition's last 0.2 s and the rear
     wheel, at its clamp, could not bring it back: it touched an outrigger at 20.47 s. Handed over
-    at 0.2 m/s it rides on (peak roll of the ride to 21.5 s: 0.053 rad)."""
+    at 0.2 m/s it rides on (peak roll of the ride to 21.5 s: 0.053 rad). The fifteenth session's
+    widening clamp and held steer save the late handover too, so both rides here are without them."""
     seed = ride_seed("aggressive", 10)
-    without = run_ride("aggressive", seed, 21.5, keep_trace="never", control=NEITHER)
+    later = ("clamp_widen", "crab_holds_steer")
+    without = run_ride("aggressive", seed, 21.5, keep_trace="never", control=default_without("early_handover", "turned_start", *later))
     assert without["first_contact_t"] == pytest.approx(20.47, abs=0.05)
-    with_it = run_ride("aggressive", seed, 21.5, keep_trace="never", control=EARLY)
+    with_it = run_ride("aggressive", seed, 21.5, keep_trace="never", control=default_without("turned_start", *later))
     assert with_it["contact_free"] and not with_it["capsized"]

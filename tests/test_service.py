@@ -205,9 +205,20 @@ def test_watchdog_brakes_when_the_throttle_stream_stops(service):
     assert service.state()["outrigger_events"] == 0
 
 
+def _state_while_rebuilt(service) -> dict | None:
+    """The state, or None while /api/state says 503: a reset that adds or takes off the rider builds
+    a new plant (in the process backend a new plant process), and the twin is offline until it
+    publishes again (a run beside a CPU-heavy job saw more than the 1 s that /api/health allows)."""
+    r = service.client.get("/api/state")
+    if r.status_code == 503:
+        return None
+    r.raise_for_status()
+    return r.json()
+
+
 def test_the_remote_watchdog_returns_the_riderless_robot_to_neutral_when_the_stream_stops(service):
     service.client.post("/api/sim/reset", json={"rider": False})
-    assert _wait(lambda: not service.state()["rider"]["present"] and service.state()["t"] < 1.0, 10.0)
+    assert _wait(lambda: (s := _state_while_rebuilt(service)) is not None and not s["rider"]["present"] and s["t"] < 1.0, 10.0)
     seq = last_event_seq(service)
     service.stream("/api/remote", {"p1yd_m": 0.0, "throttle": 0.6, "steer": 0.2, "enabled": True}, seconds=4.0)
     assert service.state()["v_ox_mps"] > 0.5 and service.state()["remote"]["throttle"] == 0.6
@@ -219,7 +230,7 @@ def test_the_remote_watchdog_returns_the_riderless_robot_to_neutral_when_the_str
     assert _wait(lambda: service.state()["v_ox_mps"] < 0.2, 15.0)
     assert service.state()["outrigger_events"] == 0
     service.client.post("/api/sim/reset", json={"rider": True})
-    assert _wait(lambda: service.state()["rider"]["present"], 10.0)
+    assert _wait(lambda: (s := _state_while_rebuilt(service)) is not None and s["rider"]["present"], 10.0)
 
 
 def test_killing_the_api_leaves_the_twin_running_and_the_launcher_restores_it(service):

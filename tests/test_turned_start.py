@@ -121,9 +121,11 @@ def test_a_lean_thrown_as_the_throttle_opens_does_not_throw_the_start_onto_an_ou
     before the start wait let the start go as the body swung through upright. The rear wheel swung
     from +pi/2 through 0 to -0.9 rad in 0.45 s while the roll grew 0.002 -> 0.045 rad; the
     locomotion law got it at 0.4 m/s at its clamp and the robot touched an outrigger at 7.58 s.
-    With the start sent back to wait, it rides off the outriggers."""
+    With the start sent back to wait, it rides off the outriggers. Both rides without the fifteenth
+    session's widening clamp and held steer, which move the contact without the wait to 8.11 s."""
     seed = ride_seed("aggressive", 6)
-    without = run_ride("aggressive", seed, 9.0, keep_trace="never", control=EARLY)
+    later = ("clamp_widen", "crab_holds_steer")
+    without = run_ride("aggressive", seed, 9.0, keep_trace="never", control=default_without("turned_start", *later))
     assert without["first_contact_t"] == pytest.approx(7.58, abs=0.05)
-    with_it = run_ride("aggressive", seed, 9.0, keep_trace="never", control=TURNED)
+    with_it = run_ride("aggressive", seed, 9.0, keep_trace="never", control=default_without(*later))
     assert with_it["contact_free"] and not with_it["capsized"]
