@@ -188,7 +188,7 @@ class BalanceConfig:
     # ... and the rider's steer away from the crab's side is held at 0 while it acts (ours, fifteenth
     # session): turned against the rear wheel, the front wheel moves the support back, V_oy's
     # (L_r/L) V_ox delta_f, and tightens the yaw. At a crawl the envelope allows the whole range
-    # (V_ox^2/L is small), and a full steer cancelled the crab in 9 of 12 aggressive contacts at 0.41-0.57 m/s.
+    # (V_ox^2/L is small): in aggressive #65 a full steer took the crab's -0.21 rad back to 0 in 1 s.
     clamp_crab_holds_steer: bool = True
     # Ours (Controller._rear_steer_and_fore_aft, fifteenth session): held at that clamp at a crawl,
     # the clamp widens at clamp_widen_rate_rps up to clamp_widen_max_rad more, and narrows at the

@@ -94,7 +94,7 @@ def test_the_state_says_when_the_drive_takes_over_at_the_clamp():
             # The rear steer held at its clamp: 0.9 rad, widened at a crawl (BalanceConfig.clamp_widen_max_rad),
             # within the tick's step (the target is clipped before the clamp moves).
             b = ControlConfig().balance
-            clamp, step = b.locomotion_steer_max_rad + tw.controller.clamp_widen_rad, b.clamp_widen_rate_rps * 0.002
+            clamp, step = b.locomotion_steer_max_rad + tw.controller.clamp_widen_rad, b.clamp_widen_rate_rps * tw.control_dt_s
             assert clamp - step - 1e-9 <= abs(tw.controller.rear_steer_target_rad) <= clamp + step + 1e-9
             said.append(state["t"])
     assert said, "the clamp drive never acted on this ride"
