@@ -10,6 +10,8 @@ from control.controller import Commands
 from twin.actuators import ActuatorLimits, LimitedActuators
 from twin.twin import Twin
 
+pytestmark = pytest.mark.sim  # simulation only: `make test` runs these files in parallel (tests/conftest.py)
+
 
 def test_the_steering_motors_move_no_faster_than_their_speed_limit():
     lim = LimitedActuators(ActuatorLimits(rear_steer_speed_max_rps=8.0, front_steer_speed_max_rps=4.0))

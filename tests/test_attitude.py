@@ -12,6 +12,8 @@ from twin.campaign.profiles import speed_holder_throttle
 from twin.scenarios.library import ride
 from twin.twin import Twin
 
+pytestmark = pytest.mark.sim  # simulation only: `make test` runs these files in parallel (tests/conftest.py)
+
 
 @pytest.mark.parametrize("roll,pitch", [(0.0, 0.0), (0.05, 0.0), (-0.08, 0.02), (0.3, -0.1)])
 def test_gravity_angles_invert_the_specific_force_of_a_tilted_body(roll, pitch):

@@ -14,6 +14,8 @@ from control.trajectory import stance_fraction, toe_target
 from twin.geometry import robot_geometry
 from twin.model import load_model
 
+pytestmark = pytest.mark.sim  # simulation only: `make test` runs these files in parallel (tests/conftest.py)
+
 GEOMETRY = robot_geometry(load_model())
 CFG = TrajectoryConfig()
 PI_OVER_W = GaitConfig().pi_over_w_traj_per_m

@@ -3,7 +3,11 @@ timeout_s of wall time, a rider's robot is then braked until it stops, a new com
 
 from __future__ import annotations
 
+import pytest
+
 from control.watchdog import BRAKE_GRIP, DeadMan
+
+pytestmark = pytest.mark.sim  # simulation only: `make test` runs these files in parallel (tests/conftest.py)
 
 
 def test_a_silent_source_expires_once_after_the_timeout_and_a_neutral_command_never_does():

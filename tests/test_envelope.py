@@ -11,6 +11,8 @@ from twin import Twin
 from twin.campaign.profiles import speed_holder_throttle
 from twin.twin import nominal_geometry
 
+pytestmark = pytest.mark.sim  # simulation only: `make test` runs these files in parallel (tests/conftest.py)
+
 G = nominal_geometry(True, 70.0)
 B = ControlConfig().balance
 SPEEDS = (0.3, 0.5, 1.0, 1.5, 2.0, 2.2)

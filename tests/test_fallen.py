@@ -12,6 +12,8 @@ import pytest
 
 from twin import Twin
 
+pytestmark = pytest.mark.sim  # simulation only: `make test` runs these files in parallel (tests/conftest.py)
+
 PUSH_N, PUSH_S = 2000.0, 1.0
 
 

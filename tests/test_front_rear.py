@@ -14,6 +14,8 @@ from twin.campaign import InputTrace, replay, run_ride
 from twin.campaign.profiles import speed_holder_throttle
 from twin.twin import Twin, nominal_geometry
 
+pytestmark = pytest.mark.sim  # simulation only: `make test` runs these files in parallel (tests/conftest.py)
+
 G = nominal_geometry(True, 70.0)
 W2 = G.omega_rps**2
 FULL_LEAN_D = 0.14  # m/s^2: what the observer measures for a full 0.3 rad lean in MuJoCo (docs/ROBUSTNESS.md)

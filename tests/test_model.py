@@ -11,6 +11,8 @@ import pytest
 from twin.model import load_model, table1
 from twin.model.loader import MODEL_DIR
 
+pytestmark = pytest.mark.sim  # simulation only: `make test` runs these files in parallel (tests/conftest.py)
+
 VARIANTS = [pytest.param(True, id="rider"), pytest.param(False, id="riderless")]
 
 

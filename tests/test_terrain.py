@@ -11,6 +11,8 @@ from twin import terrain
 from twin.scenarios import run_scenario
 from twin.twin import Twin
 
+pytestmark = pytest.mark.sim  # simulation only: `make test` runs these files in parallel (tests/conftest.py)
+
 
 @pytest.mark.parametrize("name,angle", [("cross_slope", 0.035), ("cross_slope", -0.05), ("slope", 0.05), ("slope", -0.052)])
 def test_gravity_tilts_with_the_road_and_the_imu_reads_attitude_against_gravity(name, angle):

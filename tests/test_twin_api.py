@@ -12,6 +12,8 @@ import pytest
 
 from twin import Twin
 
+pytestmark = pytest.mark.sim  # simulation only: `make test` runs these files in parallel (tests/conftest.py)
+
 STATE_KEYS = {
     "t", "seq", "mode", "gait", "roll_rad", "yaw_rad", "yaw_rate_rps", "v_ox_mps", "delta_f_rad", "delta_r_rad",
     "omega_r_rps", "tau_drive_nm", "p1y_m", "p1yd_m", "v_by_mps", "v_byd_mps", "v_ry_mps", "theta_cpg_rad", "limbs",

@@ -18,6 +18,8 @@ from twin.scenarios import run_scenario
 from twin.scenarios.cli import main as cli_main
 from twin.scenarios.plots import write_plots
 
+pytestmark = pytest.mark.sim  # simulation only: `make test` runs these files in parallel (tests/conftest.py)
+
 
 @pytest.fixture(scope="module")
 def results():

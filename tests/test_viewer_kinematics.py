@@ -10,6 +10,8 @@ from twin.model import load_model
 from twin.model_export import export_model
 from web_panels.kinematics import Kinematics
 
+pytestmark = pytest.mark.sim  # simulation only: `make test` runs these files in parallel (tests/conftest.py)
+
 
 def _random_state(model, rng):
     joints = {}
