@@ -14,7 +14,8 @@ def controller_without(clamp_drive: bool = True, yaw_wait: bool = True, roll_bra
                        still_start: bool = True, restart_wait: bool = True,
                        ground_speed: bool = True, lean_memory: bool = True, clamp_crab: bool = True,
                        early_handover: bool = True, turned_start: bool = True,
-                       lean_prior: bool = True, crab_holds_steer: bool = True, clamp_widen: bool = True) -> ControlConfig:
+                       lean_prior: bool = True, crab_holds_steer: bool = True, clamp_widen: bool = True,
+                       slow_p1yd: bool = True) -> ControlConfig:
     """The default controller with the named additions taken out (True = taken out).
 
     spin_limit and steer_rate are the seventh session's (a standstill lean request gives way to the
@@ -31,7 +32,8 @@ def controller_without(clamp_drive: bool = True, yaw_wait: bool = True, roll_bra
     turned, a start goes back to a stop when the body leaves twice the wait's bounds). lean_prior is
     the fourteenth's (the lean memory begins each ride at the told-of rider's full lean);
     crab_holds_steer and clamp_widen the fifteenth's (while the crab acts the rider's steer away from
-    it is held at 0; held at the clamp at a crawl, the rear steer's clamp widens to 1.1 rad)."""
+    it is held at 0; held at the clamp at a crawl, the rear steer's clamp widens to 1.1 rad);
+    slow_p1yd the sixteenth's (the remote's P1yd moves at 0.05 m/s in locomotion, not 0.25)."""
     balance, envelope, mode = BalanceConfig(), EnvelopeConfig(), ModeConfig()
     if lean_room:
         envelope = dataclasses.replace(envelope, held_disturbance_share=0.8)
@@ -51,6 +53,8 @@ def controller_without(clamp_drive: bool = True, yaw_wait: bool = True, roll_bra
         balance = dataclasses.replace(balance, clamp_crab_holds_steer=False)
     if clamp_widen:
         balance = dataclasses.replace(balance, clamp_widen_max_rad=0.0)
+    if slow_p1yd:
+        envelope = dataclasses.replace(envelope, p1yd_rate_max_mps=0.25)
     if early_handover:
         mode = dataclasses.replace(mode, locomotion_on_fast_speed_mps=0.4)
     if turned_start:
@@ -70,7 +74,7 @@ def controller_without(clamp_drive: bool = True, yaw_wait: bool = True, roll_bra
 
 ADDITIONS = ("clamp_drive", "yaw_wait", "roll_brake", "spin_limit", "steer_rate", "lean_room", "still_start",
              "restart_wait", "ground_speed", "lean_memory", "clamp_crab", "early_handover", "turned_start", "lean_prior",
-             "crab_holds_steer", "clamp_widen")
+             "crab_holds_steer", "clamp_widen", "slow_p1yd")
 
 
 def default_without(*names: str) -> ControlConfig:
