@@ -226,7 +226,7 @@ class EnvelopeConfig:
     enabled: bool = True
     # The governor keeps the predicted steady-state roll within this fraction of the
     # outrigger angle (0.088 rad -> 0.060 rad): the rest is for transients and noise.
-    roll_budget_fraction: float = 0.62
+    roll_budget_fraction: float = 0.68
     delta_f_rate_max_rps: float = 0.6  # full grip steer (0.15 rad) in 0.25 s
     # ... and slower with speed (envelope.delta_f_rate_limit_rps, ours): the steer's rate term
     # (L_r/L) V_ox delta_f_dot pushes the pendulum like a lean; held to about half a full lean's
@@ -261,7 +261,7 @@ class EnvelopeConfig:
     # peak |phi_b| 0.089 rad and 7 outrigger contacts with 0.8 (the held lean at 1.68 m/s), 0.088
     # with 0.6, 0.084 with 0.45, 0.064 with 0.35 (at 0.80 m/s). A third of a full lean still allows
     # 1.96 m/s, two thirds 1.31 m/s (docs/ROBUSTNESS.md, eighth session).
-    held_disturbance_share: float = 0.25
+    held_disturbance_share: float = 0.35
     # Lean memory (Envelope.speed_allowance_mps, ours, eleventh session): the largest held
     # disturbance of the last lean_memory_s (peak-hold of its slow part, fading with that time
     # constant), thrown again at once from upright, may use this share of the budget at the speed
