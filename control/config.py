@@ -282,10 +282,11 @@ class EnvelopeConfig:
     # (0.065 m) in 1.3 s. A P1yd step is a step of the desired lean the steering law must first
     # steer away from to reach; at 0.7-1 m/s with the turn it asks for, the rear steer swung
     # across and the roll overshot the steady state by ~60 % to the outriggers (all five riderless
-    # contacts of the fifteenth campaign, each a P1yd step with steer). With 0.25 (the fourteenth
-    # session's) they touched; with 0.1 three still did; with 0.05 none, and rides 0-79 went from
-    # 77 to 79 contact-free (docs/ROBUSTNESS.md, sixteenth session). At standstill P1yd is not rate
-    # limited (Envelope.step_standstill): the DCM law of Eq. (u_DCM) takes its steps.
+    # contacts of the fifteenth campaign, each a P1yd step with steer). With 0.25 (until the
+    # fifteenth session) they touched; with 0.1 three still did; with 0.05 none, and the riderless
+    # campaign went from 195 to 199 of 200 contact-free (docs/ROBUSTNESS.md, sixteenth session).
+    # At standstill P1yd is not rate limited (Envelope.step_standstill): the DCM law of Eq. (u_DCM)
+    # takes its steps.
     p1yd_rate_max_mps: float = 0.05
     # Feed delta_f into the observer's model (Eq. (V_by_DOB)), so the VEF does not
     # amplify the rider's own steering (False: the paper's footnote read literally).
