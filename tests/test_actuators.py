@@ -10,7 +10,7 @@ from control.controller import Commands
 from twin.actuators import ActuatorLimits, LimitedActuators
 from twin.twin import Twin
 
-pytestmark = pytest.mark.sim  # simulation only: `make test` runs these files in parallel (tests/conftest.py)
+pytestmark = pytest.mark.sim  # simulation only: `make test` runs these files in parallel (Makefile)
 
 
 def test_the_steering_motors_move_no_faster_than_their_speed_limit():

@@ -12,7 +12,7 @@ from twin.campaign.profiles import speed_holder_throttle
 from twin.scenarios.library import ride
 from twin.twin import Twin
 
-pytestmark = pytest.mark.sim  # simulation only: `make test` runs these files in parallel (tests/conftest.py)
+pytestmark = pytest.mark.sim  # simulation only: `make test` runs these files in parallel (Makefile)
 
 
 @pytest.mark.parametrize("roll,pitch", [(0.0, 0.0), (0.05, 0.0), (-0.08, 0.02), (0.3, -0.1)])

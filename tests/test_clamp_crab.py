@@ -14,7 +14,7 @@ from control.controller import Controller
 from twin.campaign.ride import ride_seed, run_ride
 from twin.twin import nominal_geometry
 
-pytestmark = pytest.mark.sim  # simulation only: `make test` runs these files in parallel (tests/conftest.py)
+pytestmark = pytest.mark.sim  # simulation only: `make test` runs these files in parallel (Makefile)
 
 G = nominal_geometry(True, 70.0)
 DT_S = 0.002

@@ -14,7 +14,7 @@ from ablations import controller_without
 from control.config import BalanceConfig, ControlConfig
 from twin.campaign.ride import ride_seed, run_ride
 
-pytestmark = pytest.mark.sim  # simulation only: `make test` runs these files in parallel (tests/conftest.py)
+pytestmark = pytest.mark.sim  # simulation only: `make test` runs these files in parallel (Makefile)
 
 M_Y_R_KGM = 28.0  # m_y,rear R_r of the robot, about 186 kg x 0.15 m
 

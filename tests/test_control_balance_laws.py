@@ -10,7 +10,7 @@ import pytest
 from control import locomotion, standstill
 from control.vef import VirtualExternalForce, v_by_model_dot
 
-pytestmark = pytest.mark.sim  # simulation only: `make test` runs these files in parallel (tests/conftest.py)
+pytestmark = pytest.mark.sim  # simulation only: `make test` runs these files in parallel (Makefile)
 
 OMEGA, L, LF, RR = 3.0028, 1.6, 0.9895, 0.15
 POLE_PAIRS = [(-4.0, -5.0), (-2.0, -3.0), (-6.0, -6.5), (-3.0 + 1.0j, -3.0 - 1.0j)]

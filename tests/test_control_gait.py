@@ -12,7 +12,7 @@ from control.config import FORELIMBS, LIMBS, GaitConfig, TrajectoryConfig
 from control.trajectory import stance_fraction
 from control.cpg import PHASE_OFFSETS_RAD, Cpg, GaitSelector, cpg_phase_rate, desired_phases, gait_for_speed, lag_step
 
-pytestmark = pytest.mark.sim  # simulation only: `make test` runs these files in parallel (tests/conftest.py)
+pytestmark = pytest.mark.sim  # simulation only: `make test` runs these files in parallel (Makefile)
 
 DT = 1.0 / 200.0
 HALF = {j: 0.5 for j in LIMBS}  # a 50 % stance, for the sign tests

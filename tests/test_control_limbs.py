@@ -14,7 +14,7 @@ from control.trajectory import stance_fraction, toe_target
 from twin.geometry import robot_geometry
 from twin.model import load_model
 
-pytestmark = pytest.mark.sim  # simulation only: `make test` runs these files in parallel (tests/conftest.py)
+pytestmark = pytest.mark.sim  # simulation only: `make test` runs these files in parallel (Makefile)
 
 GEOMETRY = robot_geometry(load_model())
 CFG = TrajectoryConfig()

@@ -14,7 +14,7 @@ from control import inputs
 from control.config import DriveConfig, ModeConfig
 from control.mode import LOCOMOTION, STANDSTILL, SUPPORT, TRANSITION, ModeMachine
 
-pytestmark = pytest.mark.sim  # simulation only: `make test` runs these files in parallel (tests/conftest.py)
+pytestmark = pytest.mark.sim  # simulation only: `make test` runs these files in parallel (Makefile)
 
 CONTROL_DIR = Path(__file__).resolve().parents[1] / "control"
 HALF_PI = math.pi / 2

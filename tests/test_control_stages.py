@@ -15,7 +15,7 @@ from control.inputs import arbitrate
 from control.mode import HALF_PI, LOCOMOTION, STANDSTILL, TRANSITION
 from twin.twin import nominal_geometry
 
-pytestmark = pytest.mark.sim  # simulation only: `make test` runs these files in parallel (tests/conftest.py)
+pytestmark = pytest.mark.sim  # simulation only: `make test` runs these files in parallel (Makefile)
 
 G = nominal_geometry(True, 70.0)
 

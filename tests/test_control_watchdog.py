@@ -7,7 +7,7 @@ import pytest
 
 from control.watchdog import BRAKE_GRIP, DeadMan
 
-pytestmark = pytest.mark.sim  # simulation only: `make test` runs these files in parallel (tests/conftest.py)
+pytestmark = pytest.mark.sim  # simulation only: `make test` runs these files in parallel (Makefile)
 
 
 def test_a_silent_source_expires_once_after_the_timeout_and_a_neutral_command_never_does():

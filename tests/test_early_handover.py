@@ -14,7 +14,7 @@ from control.config import ControlConfig
 from control.mode import ModeMachine
 from twin.campaign.ride import ride_seed, run_ride
 
-pytestmark = pytest.mark.sim  # simulation only: `make test` runs these files in parallel (tests/conftest.py)
+pytestmark = pytest.mark.sim  # simulation only: `make test` runs these files in parallel (Makefile)
 
 # The start handed over early, alone (the turned start taken out), against neither.
 EARLY = default_without("turned_start")

@@ -11,7 +11,7 @@ from twin import Twin
 from twin.campaign.profiles import speed_holder_throttle
 from twin.twin import nominal_geometry
 
-pytestmark = pytest.mark.sim  # simulation only: `make test` runs these files in parallel (tests/conftest.py)
+pytestmark = pytest.mark.sim  # simulation only: `make test` runs these files in parallel (Makefile)
 
 G = nominal_geometry(True, 70.0)
 B = ControlConfig().balance

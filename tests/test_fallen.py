@@ -12,7 +12,7 @@ import pytest
 
 from twin import Twin
 
-pytestmark = pytest.mark.sim  # simulation only: `make test` runs these files in parallel (tests/conftest.py)
+pytestmark = pytest.mark.sim  # simulation only: `make test` runs these files in parallel (Makefile)
 
 PUSH_N, PUSH_S = 2000.0, 1.0
 

@@ -18,7 +18,7 @@ import pytest
 from twin import Twin
 from twin.campaign.profiles import speed_holder_throttle
 
-pytestmark = pytest.mark.sim  # simulation only: `make test` runs these files in parallel (tests/conftest.py)
+pytestmark = pytest.mark.sim  # simulation only: `make test` runs these files in parallel (Makefile)
 
 _spec = importlib.util.spec_from_file_location("foot_slip", Path(__file__).resolve().parents[1] / "docs" / "foot_slip.py")
 foot_slip = importlib.util.module_from_spec(_spec)

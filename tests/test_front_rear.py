@@ -14,7 +14,7 @@ from twin.campaign import InputTrace, replay, run_ride
 from twin.campaign.profiles import speed_holder_throttle
 from twin.twin import Twin, nominal_geometry
 
-pytestmark = pytest.mark.sim  # simulation only: `make test` runs these files in parallel (tests/conftest.py)
+pytestmark = pytest.mark.sim  # simulation only: `make test` runs these files in parallel (Makefile)
 
 G = nominal_geometry(True, 70.0)
 W2 = G.omega_rps**2

@@ -20,7 +20,7 @@ from control.envelope import steady_state
 from twin.campaign.ride import ride_seed, run_ride
 from twin.twin import Twin, nominal_geometry
 
-pytestmark = pytest.mark.sim  # simulation only: `make test` runs these files in parallel (tests/conftest.py)
+pytestmark = pytest.mark.sim  # simulation only: `make test` runs these files in parallel (Makefile)
 
 G = nominal_geometry(True, 70.0)
 D_FULL_LEAN = 0.15  # m/s^2: a 105 kg rider's full 0.3 rad lean held at standstill (measured: d_slow 0.148)

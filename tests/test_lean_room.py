@@ -16,7 +16,7 @@ from control.config import ControlConfig, EnvelopeConfig
 from twin.limits import LEAN_RANGE_RAD
 from twin.twin import Twin
 
-pytestmark = pytest.mark.sim  # simulation only: `make test` runs these files in parallel (tests/conftest.py)
+pytestmark = pytest.mark.sim  # simulation only: `make test` runs these files in parallel (Makefile)
 
 FULL_LEAN_RAD = LEAN_RANGE_RAD[1]
 

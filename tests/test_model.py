@@ -11,7 +11,7 @@ import pytest
 from twin.model import load_model, table1
 from twin.model.loader import MODEL_DIR
 
-pytestmark = pytest.mark.sim  # simulation only: `make test` runs these files in parallel (tests/conftest.py)
+pytestmark = pytest.mark.sim  # simulation only: `make test` runs these files in parallel (Makefile)
 
 VARIANTS = [pytest.param(True, id="rider"), pytest.param(False, id="riderless")]
 

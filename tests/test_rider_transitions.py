@@ -20,7 +20,7 @@ from twin import Twin
 from twin.campaign.profiles import speed_holder_throttle
 from twin.campaign.ride import ride_seed, run_ride
 
-pytestmark = pytest.mark.sim  # simulation only: `make test` runs these files in parallel (tests/conftest.py)
+pytestmark = pytest.mark.sim  # simulation only: `make test` runs these files in parallel (Makefile)
 
 ROLL_BUDGET_RAD = 0.06  # the envelope's budget (0.68 x 0.088 rad); the outriggers touch at 0.088
 

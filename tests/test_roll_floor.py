@@ -5,7 +5,7 @@ from pathlib import Path
 
 import pytest
 
-pytestmark = pytest.mark.sim  # simulation only: `make test` runs these files in parallel (tests/conftest.py)
+pytestmark = pytest.mark.sim  # simulation only: `make test` runs these files in parallel (Makefile)
 
 ROLL_FLOOR = runpy.run_path(str(Path(__file__).resolve().parents[1] / "docs" / "roll_floor.py"))
 

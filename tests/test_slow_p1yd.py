@@ -14,7 +14,7 @@ from control.envelope import Envelope
 from twin.campaign.ride import ride_seed, run_ride
 from twin.twin import nominal_geometry
 
-pytestmark = pytest.mark.sim  # simulation only: `make test` runs these files in parallel (tests/conftest.py)
+pytestmark = pytest.mark.sim  # simulation only: `make test` runs these files in parallel (Makefile)
 
 G = nominal_geometry(False, 70.0)  # riderless: the mass is not used
 C = ControlConfig()

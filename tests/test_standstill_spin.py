@@ -14,7 +14,7 @@ from control.config import BalanceConfig
 from twin.campaign.ride import ride_seed, run_ride
 from twin.twin import Twin
 
-pytestmark = pytest.mark.sim  # simulation only: `make test` runs these files in parallel (tests/conftest.py)
+pytestmark = pytest.mark.sim  # simulation only: `make test` runs these files in parallel (Makefile)
 
 
 def test_the_spin_share_is_zero_below_half_the_limit_and_whole_at_it():

@@ -16,7 +16,7 @@ import pytest
 from control import standstill
 from twin import Twin
 
-pytestmark = pytest.mark.sim  # simulation only: `make test` runs these files in parallel (tests/conftest.py)
+pytestmark = pytest.mark.sim  # simulation only: `make test` runs these files in parallel (Makefile)
 
 DT_S = 0.005
 PUSH_TICKS = (50, 300, 550)  # 0.1 s, 400 N pushes, alternating sides

@@ -13,7 +13,7 @@ from control.config import ControlConfig
 from twin.campaign.profiles import speed_holder_throttle
 from twin.twin import Twin
 
-pytestmark = pytest.mark.sim  # simulation only: `make test` runs these files in parallel (tests/conftest.py)
+pytestmark = pytest.mark.sim  # simulation only: `make test` runs these files in parallel (Makefile)
 
 
 def test_the_steer_rate_is_the_servos_at_a_crawl_and_holds_the_push_at_speed():

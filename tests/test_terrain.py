@@ -11,7 +11,7 @@ from twin import terrain
 from twin.scenarios import run_scenario
 from twin.twin import Twin
 
-pytestmark = pytest.mark.sim  # simulation only: `make test` runs these files in parallel (tests/conftest.py)
+pytestmark = pytest.mark.sim  # simulation only: `make test` runs these files in parallel (Makefile)
 
 
 @pytest.mark.parametrize("name,angle", [("cross_slope", 0.035), ("cross_slope", -0.05), ("slope", 0.05), ("slope", -0.052)])

@@ -21,7 +21,7 @@ from twin.scenarios.library import SpeedRider
 from twin.scenarios.recorder import Recorder
 from twin.twin import Twin
 
-pytestmark = pytest.mark.sim  # simulation only: `make test` runs these files in parallel (tests/conftest.py)
+pytestmark = pytest.mark.sim  # simulation only: `make test` runs these files in parallel (Makefile)
 
 TURNED = ControlConfig()  # the default: with the early handover too, as the campaigns rode it
 EARLY = default_without("turned_start")

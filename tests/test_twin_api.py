@@ -12,7 +12,7 @@ import pytest
 
 from twin import Twin
 
-pytestmark = pytest.mark.sim  # simulation only: `make test` runs these files in parallel (tests/conftest.py)
+pytestmark = pytest.mark.sim  # simulation only: `make test` runs these files in parallel (Makefile)
 
 STATE_KEYS = {
     "t", "seq", "mode", "gait", "roll_rad", "yaw_rad", "yaw_rate_rps", "v_ox_mps", "delta_f_rad", "delta_r_rad",

@@ -18,7 +18,7 @@ from twin.scenarios import run_scenario
 from twin.scenarios.cli import main as cli_main
 from twin.scenarios.plots import write_plots
 
-pytestmark = pytest.mark.sim  # simulation only: `make test` runs these files in parallel (tests/conftest.py)
+pytestmark = pytest.mark.sim  # simulation only: `make test` runs these files in parallel (Makefile)
 
 
 @pytest.fixture(scope="module")

@@ -10,7 +10,7 @@ from twin.model import load_model
 from twin.model_export import export_model
 from web_panels.kinematics import Kinematics
 
-pytestmark = pytest.mark.sim  # simulation only: `make test` runs these files in parallel (tests/conftest.py)
+pytestmark = pytest.mark.sim  # simulation only: `make test` runs these files in parallel (Makefile)
 
 
 def _random_state(model, rng):
