@@ -10,6 +10,7 @@ import pytest
 
 from ablations import default_without
 from control.config import ControlConfig, EnvelopeConfig
+from control.controller import Controller
 from control.envelope import Envelope
 from twin.campaign.ride import ride_seed, run_ride
 from twin.twin import nominal_geometry
@@ -22,11 +23,8 @@ DT_S = 0.002
 
 
 def _envelope() -> Envelope:
-    e, b = C.envelope, C.balance
-    return Envelope(G.omega_rps, G.l_m, G.l_f_m, G.l_eq_m, b.lambda1, b.lambda2, e.roll_budget_fraction * G.outrigger_rad,
-                    C.drive.front_steer_max_rad, e.delta_f_rate_max_rps, e.disturbance_filter_s,
-                    C.mode.locomotion_on_speed_mps, e.p1yd_rate_max_mps, e.rear_steer_ss_max_rad,
-                    e.steer_budget_share, held_disturbance_share=e.held_disturbance_share)
+    """The envelope as the controller builds it from the defaults (one construction path)."""
+    return Controller(G, C, rider_present=False).envelope
 
 
 def test_in_locomotion_a_p1yd_step_is_followed_at_the_rate_limit():
