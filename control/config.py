@@ -225,8 +225,10 @@ class EnvelopeConfig:
 
     enabled: bool = True
     # The governor keeps the predicted steady-state roll within this fraction of the
-    # outrigger angle (0.088 rad -> 0.060 rad): the rest is for transients and noise.
-    roll_budget_fraction: float = 0.68
+    # outrigger angle (0.088 rad -> 0.055 rad): the rest is for transients and noise. 0.68
+    # (0.060 rad) until the seventeenth session: the aggressive rider's contacts were touches
+    # (0.088-0.094 rad) of full leans released or flipped at 0.5-1.5 m/s (docs/ROBUSTNESS.md).
+    roll_budget_fraction: float = 0.62
     delta_f_rate_max_rps: float = 0.6  # full grip steer (0.15 rad) in 0.25 s
     # ... and slower with speed (envelope.delta_f_rate_limit_rps, ours): the steer's rate term
     # (L_r/L) V_ox delta_f_dot pushes the pendulum like a lean; held to about half a full lean's
@@ -254,6 +256,12 @@ class EnvelopeConfig:
     roll_brake_from_share: float = 1.0
     roll_brake_full_share: float = 1.3
     roll_brake_above_mps: float = 0.6
+    # The envelope's own brakes (the speed limit's cut, the roll brake) stay within the
+    # deceleration the rear steer can follow (locomotion.feasible_forward_accel), as the rider's
+    # brake already did (ours, seventeenth session): with the rear wheel turned, a brake takes
+    # away V_ry = V_ox tan(delta_r) faster than the steer can make it up, a sideways pull on the
+    # support; a full-motor brake at 0.8 m/s with delta_r 0.8 rad rolled the robot onto an outrigger.
+    brake_within_feasible: bool = True
     # A held disturbance (a lean, a slope) may use this share of the budget at the speed limit
     # (Envelope.speed_allowance_mps, ours); the rest is room for the lean to be reversed, the
     # aggressive rider's habit: a full lean flipped to the other side at the limit is a step of
