@@ -256,12 +256,6 @@ class EnvelopeConfig:
     roll_brake_from_share: float = 1.0
     roll_brake_full_share: float = 1.3
     roll_brake_above_mps: float = 0.6
-    # The envelope's own brakes (the speed limit's cut, the roll brake) stay within the
-    # deceleration the rear steer can follow (locomotion.feasible_forward_accel), as the rider's
-    # brake already did (ours, seventeenth session): with the rear wheel turned, a brake takes
-    # away V_ry = V_ox tan(delta_r) faster than the steer can make it up, a sideways pull on the
-    # support; a full-motor brake at 0.8 m/s with delta_r 0.8 rad rolled the robot onto an outrigger.
-    brake_within_feasible: bool = True
     # A held disturbance (a lean, a slope) may use this share of the budget at the speed limit
     # (Envelope.speed_allowance_mps, ours); the rest is room for the lean to be reversed, the
     # aggressive rider's habit: a full lean flipped to the other side at the limit is a step of

@@ -173,7 +173,6 @@ class Controller:
         self.wheel_accel_rps2 = 0.0
         self.ground_wheel_rps: float | None = None  # estimation.ground_wheel_speed
         self.at_clamp = False  # the rear steer at its clamp with the law pushing into it (this tick)
-        self.tau_feasible_nm = math.inf  # |tau| the rear steer can follow (_rear_steer_and_fore_aft, this tick)
         self.crab_rad = 0.0  # the front steer _clamp_crab adds
         self.clamp_widen_rad = 0.0  # how far the rear steer's clamp has widened (BalanceConfig.clamp_widen_max_rad)
         self._alpha_dt, self._alpha = None, 0.0
@@ -318,8 +317,6 @@ class Controller:
             if k > 0.0 and e.roll_rad * e.roll_rate_rps > 0.0:
                 tau = min(tau, -k * c.drive.tau_drive_max_nm)
                 env.mark_limited("speed")
-        if c.envelope.enabled and c.envelope.brake_within_feasible:  # no brake the rear steer cannot follow
-            tau = max(-self.tau_feasible_nm, tau)
         return LawOutput(u, v_byd, delta_f, p1yd, self._with_clamp_drive(tau, u, e))
 
     def _rear_steer_and_fore_aft(self, u_mps2: float, e: Estimate, tau_demand_nm: float, dt_s: float) -> float:
@@ -349,7 +346,6 @@ class Controller:
         a_max = locomotion.feasible_forward_accel(e.v_ox_mps, e.delta_r_rad, c.balance.steer_rate_max_rps,
                                                   c.balance.drive_steer_rate_share, c.balance.min_rolling_speed_mps)
         tau_max = g.m_forward_kg * g.r_r_m * a_max
-        self.tau_feasible_nm = tau_max
         return max(-tau_max, min(tau_max, tau_demand_nm))
 
     def _front_rear_active(self, e: Estimate) -> bool:

@@ -329,6 +329,12 @@ class Envelope:
             return self.front_steer_max_rad
         return min(self.front_steer_max_rad, self.steer_budget_share * self.p1y_limit_m / abs(h_f))
 
+    def full_steer_steady_state(self, v_ox_mps: float) -> SteadyState:
+        """The steady turn that full steer asks for at this speed with no lean (steer_allowance_rad):
+        the roll is steer_budget_share x the budget, Eqs. (state_eq_run), (u_run), (K_P) with delta_f."""
+        return steady_state(self.omega, v_ox_mps, self.l, self.l_f, self.lambda1, self.lambda2,
+                            delta_f_rad=self.steer_allowance_rad(v_ox_mps))
+
     def step_standstill(self, p1yd_m: float, dt_s: float) -> tuple[float, float]:
         """Outside locomotion: delta_f back to 0 (standstill balance assumes it, paper before
         Eq. (tau_drive)), P1yd within the static budget. Returns (delta_f, P1yd)."""

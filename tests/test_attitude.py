@@ -50,12 +50,14 @@ def _full_steer_errors(v: float):
             theirs.append(abs(naive.roll_rad - st["roll_rad"]))
         if t > 7:  # the turn, once the front wheel has reached its steer
             yaw.append(st["yaw_rate_rps"])
-    return max(ours), max(theirs), float(np.mean(yaw))
+    return max(ours), max(theirs), float(np.mean(yaw)), tw.controller.envelope.full_steer_steady_state(v).yaw_rate_rps
 
 
 def test_at_1_5_mps_with_full_steer_the_estimate_stays_within_10_mrad_where_a_naive_tilt_does_not():
-    ours, naive, yaw = _full_steer_errors(1.5)
-    assert yaw > 0.3  # a real turn: its mean yaw rate (one sample swings 0.25-0.34 rad/s with the gait)
+    ours, naive, yaw, yaw_ss = _full_steer_errors(1.5)
+    # A real turn: its mean yaw rate at least the steady full-steer turn the envelope allows (0.27 rad/s
+    # with the 0.055 rad budget; measured 0.29; one sample swings +-0.05 rad/s with the gait).
+    assert yaw > abs(yaw_ss)
     assert ours < 0.01, ours  # measured 0.0016 rad (naive: 0.047)
     assert naive > 3 * ours  # the centripetal acceleration fools the uncompensated accelerometer
 

@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import pytest
 
-from ablations import default_without
+from ablations import SINCE_16, default_without
 from control.config import ControlConfig
 from control.controller import Controller
 from twin.campaign.ride import ride_seed, run_ride
@@ -58,7 +58,7 @@ def test_a_crawl_at_the_clamp_after_a_brake_in_a_turn_stays_off_the_outriggers_w
     the front wheel to 0.28 rad the other way, and it rolled onto an outrigger at 7.17 s. The
     fifteenth session's widening clamp saves this ride too, so both rides here are without it."""
     seed = ride_seed("aggressive", 4)
-    without = run_ride("aggressive", seed, 9.0, keep_trace="never", control=default_without("clamp_crab", "clamp_widen"))
+    without = run_ride("aggressive", seed, 9.0, keep_trace="never", control=default_without("clamp_crab", "clamp_widen", *SINCE_16))
     assert without["first_contact_t"] == pytest.approx(7.17, abs=0.05)
-    with_it = run_ride("aggressive", seed, 9.0, keep_trace="never", control=default_without("clamp_widen"))
+    with_it = run_ride("aggressive", seed, 9.0, keep_trace="never", control=default_without("clamp_widen", *SINCE_16))
     assert with_it["contact_free"] and not with_it["capsized"]

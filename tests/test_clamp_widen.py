@@ -10,7 +10,7 @@ import math
 
 import pytest
 
-from ablations import default_without
+from ablations import SINCE_16, default_without
 from control.config import ControlConfig
 from control.controller import Controller
 from control.estimation import Estimate
@@ -80,7 +80,7 @@ def test_a_full_throttle_start_into_a_full_steer_crawl_rides_on_with_the_clamp_w
     """Aggressive #33 (96 kg): full throttle and full steer from standstill put both wheels at their
     stops at 0.54 m/s; the roll crept out over a second and it touched at 4.95 s."""
     seed = ride_seed("aggressive", 33)
-    without = run_ride("aggressive", seed, 8.0, keep_trace="never", control=default_without("clamp_widen"))
+    without = run_ride("aggressive", seed, 8.0, keep_trace="never", control=default_without("clamp_widen", *SINCE_16))
     assert without["first_contact_t"] == pytest.approx(4.95, abs=0.05)
     with_it = run_ride("aggressive", seed, 8.0, keep_trace="never")
     assert with_it["contact_free"] and not with_it["capsized"]
@@ -91,7 +91,7 @@ def test_a_brake_at_the_clamp_with_the_steer_against_the_crab_rides_on_with_the_
     other way, the rider's steer took the crab's front wheel back to straight and it touched at
     9.73 s. Both without the widening, which saves this ride on its own too."""
     seed = ride_seed("aggressive", 65)
-    without = run_ride("aggressive", seed, 12.0, keep_trace="never", control=default_without("clamp_widen", "crab_holds_steer"))
+    without = run_ride("aggressive", seed, 12.0, keep_trace="never", control=default_without("clamp_widen", "crab_holds_steer", *SINCE_16))
     assert without["first_contact_t"] == pytest.approx(9.73, abs=0.05)
-    with_it = run_ride("aggressive", seed, 12.0, keep_trace="never", control=default_without("clamp_widen"))
+    with_it = run_ride("aggressive", seed, 12.0, keep_trace="never", control=default_without("clamp_widen", *SINCE_16))
     assert with_it["contact_free"] and not with_it["capsized"]

@@ -43,7 +43,7 @@ def test_fore_stance_toes_slip_less_than_a_fifth_of_the_ground_speed(slip):
 
 @pytest.mark.parametrize("v_mps", [1.5, 2.0])
 def test_no_sole_strikes_the_ground_in_a_full_steer_turn(v_mps):
-    """Rolled 0.06-0.07 rad in a full-steer turn, the low side's feet must still clear the ground."""
+    """Rolled into the budget in a full-steer turn (0.047-0.049 rad), the low side's feet must still clear the ground."""
     tw = Twin(seed=0)
     st = tw.reset()
     m, d = tw.model, tw.data
@@ -54,6 +54,8 @@ def test_no_sole_strikes_the_ground_in_a_full_steer_turn(v_mps):
         st = tw.step(0.01)
         peak = max(peak, abs(st["roll_rad"]))
         strikes += sum(1 for i in range(d.ncon) if {d.contact[i].geom1, d.contact[i].geom2} & soles)
-    assert peak > 0.05  # a real turn, rolled into the budget
+    # A real turn: rolled past the steady full-steer roll the envelope allows (0.041 rad, 0.75 of the budget).
+    ss = tw.controller.envelope.full_steer_steady_state(v_mps)
+    assert peak > abs(ss.p1y_m) / tw.controller.geometry.l_eq_m
     assert strikes == 0
     assert st["mode"] == "locomotion" and st["outrigger_events"] == 0

@@ -13,7 +13,7 @@ import math
 
 import pytest
 
-from ablations import default_without
+from ablations import SINCE_16, default_without
 from control.config import ControlConfig
 from control.controller import Controller
 from control.envelope import steady_state
@@ -109,7 +109,7 @@ def test_a_newcomers_first_full_lean_at_speed_stays_off_the_outriggers(index, se
 def _touches_without_and_rides_free_with(profile, index, seconds, contact_s, addition):
     """The campaign ride touches at contact_s with `addition` taken out, and rides contact-free with it."""
     seed = ride_seed(profile, index)
-    without = run_ride(profile, seed, seconds, keep_trace="never", control=default_without(addition))
+    without = run_ride(profile, seed, seconds, keep_trace="never", control=default_without(addition, *SINCE_16))
     assert without["first_contact_t"] == pytest.approx(contact_s, abs=0.05)
     with_it = run_ride(profile, seed, seconds, keep_trace="never")
     assert with_it["contact_free"] and not with_it["capsized"]

@@ -1,8 +1,8 @@
 """Issue 15, item 1: every start and stop pattern a rider can produce keeps the robot upright.
 
 Each case rides the closed-loop twin (MuJoCo, the controller on sensors only) through one
-pattern and asserts no outrigger contact, no fall, and a peak roll inside the 0.06 rad roll
-budget of the envelope. The patterns are those that fell before (issue 15's trace of seed 102
+pattern and asserts no outrigger contact, no fall, and a peak roll inside 0.06 rad (the issue's example
+budget; the envelope's own is 0.055 rad). The patterns are those that fell before (issue 15's trace of seed 102
 among them): starts from either standstill sign and at any throttle, starts while rolling,
 stop-and-go at several rhythms, throttle reversed or let go mid-transition, a stutter, and hard
 brakes from every speed, straight and in a turn.
@@ -22,7 +22,7 @@ from twin.campaign.ride import ride_seed, run_ride
 
 pytestmark = pytest.mark.sim  # simulation only: `make test` runs these files in parallel (Makefile)
 
-ROLL_BUDGET_RAD = 0.06  # the envelope's budget (0.68 x 0.088 rad); the outriggers touch at 0.088
+ROLL_BUDGET_RAD = 0.06  # the issue's example budget (the envelope's own is 0.62 x 0.088 = 0.055 rad); the outriggers touch at 0.088
 
 
 def hold(v_mps, steer=0.0, lean=0.0, brake=0.5):

@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import pytest
 
-from ablations import default_without
+from ablations import SINCE_16, default_without
 from control.config import ControlConfig, EnvelopeConfig
 from control.controller import Controller
 from control.envelope import Envelope
@@ -51,7 +51,7 @@ def test_a_p1yd_step_in_a_full_steer_turn_rides_on_with_the_slow_p1yd():
     steps from -0.01 to +0.05 m with more throttle; the rear steer runs from -0.59 to -0.82 rad and
     the robot touches an outrigger at 8.45 s with the fifteenth session's 0.25 m/s."""
     seed = ride_seed("riderless", 21)
-    without = run_ride("riderless", seed, 12.0, keep_trace="never", control=default_without("slow_p1yd"))
+    without = run_ride("riderless", seed, 12.0, keep_trace="never", control=default_without("slow_p1yd", *SINCE_16))
     assert without["first_contact_t"] == pytest.approx(8.45, abs=0.05)
     with_it = run_ride("riderless", seed, 12.0, keep_trace="never")
     assert with_it["contact_free"] and not with_it["capsized"]
