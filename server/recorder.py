@@ -51,7 +51,12 @@ class Recorder:
         self.topics = topics
         self.directory = Path(directory)
         self.max_bytes = max_bytes
-        self._lock = threading.Lock()
+        self._lock = threading.Lock()  # the writer: taken by every sample's callback
+        # start() and stop() one at a time, whole (not _lock: undeclaring waits for running callbacks).
+        # Without it, a stop between start()'s writer and its subscribers (the --record start on its
+        # thread, a stop from the API) left three subscribers behind, and the next start wrote
+        # every message twice.
+        self._control = threading.Lock()
         self._writer: Writer | None = None
         self._file = None
         self._subs: list = []
@@ -61,20 +66,25 @@ class Recorder:
 
     # -- control ---------------------------------------------------------------------------
     def start(self) -> dict:
-        session = self._session_fn()
-        if session is None:
-            raise ConnectionError("no Zenoh session to the twin yet")
-        with self._lock:
-            if self._writer is not None:
-                return self.status_locked()
-            self.directory.mkdir(parents=True, exist_ok=True)
-            self.messages, self.files, self.started_wall = 0, [], time.time()
-            self._open_locked(session)
-        t = self.topics
-        self._subs = [session.declare_subscriber(key, self._on_sample) for key in (t.state, t.events, t.accepted)]
-        return self.status()
+        with self._control:
+            session = self._session_fn()
+            if session is None:
+                raise ConnectionError("no Zenoh session to the twin yet")
+            with self._lock:
+                if self._writer is not None:
+                    return self.status_locked()
+                self.directory.mkdir(parents=True, exist_ok=True)
+                self.messages, self.files, self.started_wall = 0, [], time.time()
+                self._open_locked(session)
+            t = self.topics
+            self._subs = [session.declare_subscriber(key, self._on_sample) for key in (t.state, t.events, t.accepted)]
+            return self.status()
 
     def stop(self) -> dict:
+        with self._control:
+            return self._stop()
+
+    def _stop(self) -> dict:
         for s in self._subs:
             try:
                 s.undeclare()
