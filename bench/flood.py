@@ -15,6 +15,7 @@ from server.testing import Service
 from twin.bus import Topics, zenoh_config
 
 FLOOD_HZ = 1000.0
+REST_FLOOD_S = 10.0  # the limit (server/guard.py, 200/s with a burst of 200) allows 2,200 requests in it
 
 
 def _rtf_over(service: Service, seconds: float) -> dict:
@@ -57,11 +58,13 @@ def run(short: bool = False) -> dict:
         t.join()
         events = s.client.get("/api/events", params={"limit": 500}).json()
         rejected_events = sum(e["type"] == "rejected" for e in events)
-        # One REST client as fast as it can go, for `seconds`.
+        # One REST client as fast as it can go, for REST_FLOOD_S even when short: the limit's
+        # burst is a second's worth, so in 3 s the client had to go past 267 requests/s to meet
+        # the limit at all (a fresh clone's run sent 793 in 3 s against the 800 allowed).
         codes: dict = {}
         with httpx.Client(base_url=s.base, timeout=5.0) as c:
             t0 = time.monotonic()
-            while time.monotonic() - t0 < seconds:
+            while time.monotonic() - t0 < REST_FLOOD_S:
                 code = c.get("/api/limits").status_code
                 codes[code] = codes.get(code, 0) + 1
             rest_wall = time.monotonic() - t0
