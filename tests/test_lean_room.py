@@ -8,11 +8,10 @@ does not."""
 
 from __future__ import annotations
 
-import dataclasses
 
 import pytest
 
-from control.config import ControlConfig, EnvelopeConfig
+from ablations import SINCE_16, default_without
 from twin.limits import LEAN_RANGE_RAD
 from twin.twin import Twin
 
@@ -51,8 +50,7 @@ def test_a_full_lean_reversed_at_full_throttle_stays_off_the_outriggers():
 def test_with_the_held_lean_at_most_of_the_budget_the_reversal_reaches_the_outriggers():
     # Found with the eighth session's budget (0.68 of the outriggers): at the seventeenth's 0.62,
     # 0.8 of it no longer reaches them in this manoeuvre.
-    wide = ControlConfig(envelope=dataclasses.replace(EnvelopeConfig(), held_disturbance_share=0.8,
-                                                      roll_budget_fraction=0.68))
+    wide = default_without("lean_room", *SINCE_16)  # held share 0.8 (the eighth session's), budget 0.68
     peak, events, v_held = _full_throttle_lean_reversal(wide)
     assert events > 0
     assert v_held > 1.5
