@@ -34,13 +34,15 @@ browser:
 	    echo "make test needs Debian's chromium for the browser tests: run 'sudo apt-get install chromium', then make test"; exit 1; \
 	  fi; }
 
-# Two passes: the simulation-only files (marker `sim`) on all cores, each file on one worker so its
-# fixtures run once; then the tests with servers, Zenoh, Chromium or wall-clock rates one at a
-# time, so that no ride beside them steals their 20 Hz or their watchdog's time. Both always run.
+# Three passes: the simulation-only files (marker `sim`) on all cores, each file on one worker so
+# its fixtures run once; the files with servers or a browser but no wall-clock rate (marker `io`)
+# two at a time; then the tests with wall-clock rates, watchdogs and benchmarks one at a time, so
+# that no ride beside them steals their 20 Hz or their watchdog's time. All three always run.
 test: $(STAMP) browser
 	@status=0; \
 	$(PY) -m pytest -m sim -n auto --dist loadfile || status=1; \
-	$(PY) -m pytest -m "not sim" || status=1; \
+	$(PY) -m pytest -m io -n 2 --dist loadfile || status=1; \
+	$(PY) -m pytest -m "not sim and not io" || status=1; \
 	exit $$status
 
 bench: $(STAMP)

@@ -237,9 +237,14 @@ class EnvelopeConfig:
     # Time constant of the disturbance estimate the governor predicts with: 1/K_VEF,
     # the rate at which the VEF itself follows the disturbance.
     disturbance_filter_s: float = 1.0
-    # The steady rear steer the governor allows: 2/3 of the locomotion law's 0.9 rad clamp,
-    # the rest for transients (cos 0.6 = 0.83: the steering law stays well-conditioned).
-    rear_steer_ss_max_rad: float = 0.6
+    # The steady rear steer the governor allows: 0.55 of the locomotion law's 0.9 rad clamp, the
+    # rest for transients (cos 0.5 = 0.88: the steering law stays well-conditioned). 0.6 until the
+    # eighteenth session: the aggressive rider's last contacts were heavy riders at 0.5-0.9 m/s
+    # flipping a full lean and full steer, and a turn held at 0.6 rad left 0.3 rad of the clamp for
+    # the flip; the rear steer swung clamp to clamp (docs/ROBUSTNESS.md). Of the seventeenth
+    # campaign's 11 failing aggressive rides 0.45 / 0.5 / 0.55 rad freed 7 / 9 / 8 (0.45 and 0.55
+    # each with a new roll past 0.2 rad), and 0.5 rode aggressive 0-79 all contact-free (77 with 0.6).
+    rear_steer_ss_max_rad: float = 0.5
     # The rider's (and the remote's) steer may bring the predicted steady roll to this share of the
     # budget (0.75 x 0.060 = 0.045 rad). A full-steer step overshoots its steady roll in MuJoCo by
     # 1.17-1.40x at 1.3-2.0 m/s (the linear model: a few percent), which took the whole budget to

@@ -1,5 +1,5 @@
 """Controller configurations for ablation tests: the fifth session's controller, with chosen
-additions of the sixth to seventeenth sessions turned back on (control/README.md, "Additions for riders")."""
+additions of the sixth to eighteenth sessions turned back on (control/README.md, "Additions for riders")."""
 
 from __future__ import annotations
 
@@ -15,7 +15,8 @@ def controller_without(clamp_drive: bool = True, yaw_wait: bool = True, roll_bra
                        ground_speed: bool = True, lean_memory: bool = True, clamp_crab: bool = True,
                        early_handover: bool = True, turned_start: bool = True,
                        lean_prior: bool = True, crab_holds_steer: bool = True, clamp_widen: bool = True,
-                       slow_p1yd: bool = True, tight_budget: bool = True) -> ControlConfig:
+                       slow_p1yd: bool = True, tight_budget: bool = True,
+                       rear_room: bool = True) -> ControlConfig:
     """The default controller with the named additions taken out (True = taken out).
 
     spin_limit and steer_rate are the seventh session's (a standstill lean request gives way to the
@@ -34,8 +35,9 @@ def controller_without(clamp_drive: bool = True, yaw_wait: bool = True, roll_bra
     crab_holds_steer and clamp_widen the fifteenth's (while the crab acts the rider's steer away from
     it is held at 0; held at the clamp at a crawl, the rear steer's clamp widens to 1.1 rad);
     slow_p1yd the sixteenth's (the remote's P1yd moves at 0.05 m/s in locomotion, not 0.25);
-    tight_budget the seventeenth's (the roll budget is 0.62 of the outriggers, not 0.68). A ride
-    pinned before an addition takes that addition out too: it is the ride as it was found (SINCE_16)."""
+    tight_budget the seventeenth's (the roll budget is 0.62 of the outriggers, not 0.68); rear_room
+    the eighteenth's (the governor holds the steady rear steer to 0.5 rad, not 0.6). A ride pinned
+    before an addition takes that addition out too: it is the ride as it was found (SINCE_16, SINCE_17)."""
     balance, envelope, mode = BalanceConfig(), EnvelopeConfig(), ModeConfig()
     if lean_room:
         envelope = dataclasses.replace(envelope, held_disturbance_share=0.8)
@@ -59,6 +61,8 @@ def controller_without(clamp_drive: bool = True, yaw_wait: bool = True, roll_bra
         envelope = dataclasses.replace(envelope, p1yd_rate_max_mps=0.25)
     if tight_budget:
         envelope = dataclasses.replace(envelope, roll_budget_fraction=0.68)
+    if rear_room:
+        envelope = dataclasses.replace(envelope, rear_steer_ss_max_rad=0.6)
     if early_handover:
         mode = dataclasses.replace(mode, locomotion_on_fast_speed_mps=0.4)
     if turned_start:
@@ -78,8 +82,9 @@ def controller_without(clamp_drive: bool = True, yaw_wait: bool = True, roll_bra
 
 ADDITIONS = ("clamp_drive", "yaw_wait", "roll_brake", "spin_limit", "steer_rate", "lean_room", "still_start",
              "restart_wait", "ground_speed", "lean_memory", "clamp_crab", "early_handover", "turned_start", "lean_prior",
-             "crab_holds_steer", "clamp_widen", "slow_p1yd", "tight_budget")
-SINCE_16 = ("tight_budget",)  # the seventeenth session's: rides pinned before it take it out
+             "crab_holds_steer", "clamp_widen", "slow_p1yd", "tight_budget", "rear_room")
+SINCE_17 = ("rear_room",)  # the eighteenth session's: rides pinned before it take it out
+SINCE_16 = ("tight_budget",) + SINCE_17  # the seventeenth session's and later
 
 
 def default_without(*names: str) -> ControlConfig:

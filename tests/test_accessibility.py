@@ -10,6 +10,8 @@ from axe_playwright_python.sync_playwright import Axe
 
 from server.testing import launch_chromium
 
+pytestmark = pytest.mark.io  # servers or a browser, no wall-clock rate: `make test` runs these files two at a time (Makefile)
+
 
 @pytest.fixture(scope="module")
 def browser():

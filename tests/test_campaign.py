@@ -13,6 +13,8 @@ import pytest
 from twin.campaign import PROFILES, InputTrace, make_profile, replay, run_campaign, run_ride
 from twin.campaign.ride import ride_seed, vary_plant
 
+pytestmark = pytest.mark.io  # servers or a browser, no wall-clock rate: `make test` runs these files two at a time (Makefile)
+
 SUMMARY_KEYS = {"rides", "capsized", "contact_free", "peak_roll_p50_rad", "peak_roll_max_rad"}
 
 

@@ -7,10 +7,13 @@ import asyncio
 import json
 import struct
 
+import pytest
 import websockets
 
 from server.testing import Service, free_port
 from twin.contract import state_schema
+
+pytestmark = pytest.mark.io  # servers or a browser, no wall-clock rate: `make test` runs these files two at a time (Makefile)
 
 
 def test_foxglove_live_advertises_the_state_with_its_schema_and_streams_it():

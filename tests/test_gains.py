@@ -16,6 +16,8 @@ from server.testing import launch_chromium
 from twin.bus import Topics, zenoh_config
 from twin.twin import Twin, nominal_geometry
 
+pytestmark = pytest.mark.io  # servers or a browser, no wall-clock rate: `make test` runs these files two at a time (Makefile)
+
 DEFAULTS = Gains.from_config(ControlConfig())
 
 

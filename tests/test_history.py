@@ -14,6 +14,8 @@ from mcap.reader import make_reader
 from server.history import History
 from server.testing import launch_chromium
 
+pytestmark = pytest.mark.io  # servers or a browser, no wall-clock rate: `make test` runs these files two at a time (Makefile)
+
 
 def test_history_keeps_the_window_downsamples_and_starts_over_after_a_reset():
     h = History(seconds=2.0)  # 2 s at 100 Hz: 3 blocks of 100

@@ -10,6 +10,8 @@ import time
 import httpx
 import pytest
 
+pytestmark = pytest.mark.io  # servers or a browser, no wall-clock rate: `make test` runs these files two at a time (Makefile)
+
 
 BIG = b"9" * 400
 # (case, REST path, Zenoh key suffix, raw JSON body, the field the answer must name)

@@ -11,6 +11,10 @@ import sys
 import time
 from pathlib import Path
 
+import pytest
+
+pytestmark = pytest.mark.io  # servers or a browser, no wall-clock rate: `make test` runs these files two at a time (Makefile)
+
 FUZZ_SECONDS = 60
 CONFIG = Path(__file__).with_name("schemathesis.toml")  # one documented exception: POST /api/gains
 

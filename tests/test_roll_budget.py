@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import pytest
 
-from ablations import default_without
+from ablations import SINCE_17, default_without
 from control.config import ControlConfig
 from twin.campaign.profiles import speed_holder_throttle
 from twin.campaign.ride import ride_seed, run_ride
@@ -47,7 +47,7 @@ def test_a_full_lean_at_speed_touches_with_the_old_budget_and_rides_free_with_th
     """Aggressive #88 (51 kg) of the fifteenth campaign touched at 10.82 s with a full lean at
     1.68 m/s (peak 0.094 rad); with 0.62 it rides the minute contact-free."""
     seed = ride_seed("aggressive", 88)
-    without = run_ride("aggressive", seed, 12.0, keep_trace="never", control=default_without("tight_budget"))
+    without = run_ride("aggressive", seed, 12.0, keep_trace="never", control=default_without("tight_budget", *SINCE_17))
     assert without["first_contact_t"] == pytest.approx(10.82, abs=0.05)
     with_it = run_ride("aggressive", seed, 60.0, keep_trace="never")
     assert with_it["contact_free"] and not with_it["capsized"]

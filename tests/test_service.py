@@ -148,8 +148,10 @@ def test_bad_rest_commands_get_422_with_a_message_and_change_nothing(service):
         assert isinstance(r.json()["detail"], str) and r.json()["detail"]
     r = service.client.post("/api/rider", content=b"{not json", headers={"content-type": "application/json"})
     assert r.status_code == 422
-    after = service.state()
-    assert after["t"] > before["t"]  # still advancing
+    # Still advancing: the state moves on within a second (the 19 requests can all fit between two
+    # publications when the machine is busy, and a single read then sees the same t).
+    after = _wait(lambda: (s := service.state())["t"] > before["t"] and s, 1.0)
+    assert after, "the simulation stopped after the bad commands"
     assert after["rider"]["throttle"] == 0.0
 
 

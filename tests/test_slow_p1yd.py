@@ -30,13 +30,15 @@ def _envelope() -> Envelope:
 def test_in_locomotion_a_p1yd_step_is_followed_at_the_rate_limit():
     rate = EnvelopeConfig().p1yd_rate_max_mps
     assert rate == pytest.approx(0.05)
-    env, target = _envelope(), 0.015  # inside the governor's bound at 0.5 m/s (0.018 m): only the rate acts
+    # Inside the governor's bound at 0.5 m/s (0.0146 m; 0.018 m with 0.6 rad of steady rear steer
+    # until the eighteenth session, when this was 0.015): only the rate acts.
+    env, target = _envelope(), 0.012
     seen = []
     for _ in range(int(0.6 / DT_S)):
         _, p1yd, _ = env.step(0.5, 0.0, target, None, 0.0, DT_S)
         seen.append(p1yd)
     assert seen[int(0.2 / DT_S) - 1] == pytest.approx(rate * 0.2, rel=1e-6)  # 0.01 m after 0.2 s
-    assert seen[-1] == pytest.approx(target)  # there after 0.3 s
+    assert seen[-1] == pytest.approx(target)  # there after 0.24 s
     assert all(b - a <= rate * DT_S + 1e-12 for a, b in zip(seen, seen[1:]))
 
 

@@ -17,6 +17,8 @@ from server.app import WS_SUBPROTOCOL, WS_TOKEN_PREFIX, loopback_http_url
 from server.api import TOKEN_ENV
 from server.testing import Service, launch_chromium
 
+pytestmark = pytest.mark.io  # servers or a browser, no wall-clock rate: `make test` runs these files two at a time (Makefile)
+
 TOKEN = "tok-3f9a.c0ffee"
 
 

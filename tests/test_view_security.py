@@ -15,6 +15,8 @@ from websockets.exceptions import InvalidStatus
 
 from server.testing import REPO, free_port
 
+pytestmark = pytest.mark.io  # servers or a browser, no wall-clock rate: `make test` runs these files two at a time (Makefile)
+
 
 @pytest.fixture(scope="module")
 def view():

@@ -12,6 +12,8 @@ import pytest
 import websockets
 from websockets.exceptions import InvalidStatus
 
+pytestmark = pytest.mark.io  # servers or a browser, no wall-clock rate: `make test` runs these files two at a time (Makefile)
+
 
 def raw(service, method, path, headers=None, content=None):
     """A request with exactly these headers (no client defaults)."""
