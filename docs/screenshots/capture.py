@@ -24,7 +24,9 @@ def _dismiss_webgl_notice(page) -> None:
     for frame in page.frames:
         for button in frame.locator("[class*=Notification] button").all():
             try:
-                button.click(timeout=2000)
+                # The button's own click event: a pointer click waits for the frame, which software
+                # WebGL keeps busy, and timed out on a loaded machine.
+                button.dispatch_event("click", timeout=2000)
             except Exception:  # noqa: BLE001 - a notice that went away by itself
                 pass
 
