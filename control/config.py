@@ -239,7 +239,7 @@ class EnvelopeConfig:
     disturbance_filter_s: float = 1.0
     # The steady rear steer the governor allows: 0.55 of the locomotion law's 0.9 rad clamp, the
     # rest for transients (cos 0.5 = 0.88: the steering law stays well-conditioned). 0.6 until the
-    # eighteenth session: the aggressive rider's last contacts were heavy riders at 0.5-0.9 m/s
+    # eighteenth session: most of the aggressive rider's last contacts were heavy riders at a crawl
     # flipping a full lean and full steer, and a turn held at 0.6 rad left 0.3 rad of the clamp for
     # the flip; the rear steer swung clamp to clamp (docs/ROBUSTNESS.md). Of the seventeenth
     # campaign's 11 failing aggressive rides 0.45 / 0.5 / 0.55 rad freed 7 / 9 / 8 (0.45 and 0.55

@@ -1,8 +1,8 @@
 """The governor holds the steady rear steer to 0.5 rad (ours, eighteenth session;
 EnvelopeConfig.rear_steer_ss_max_rad, control/README.md "Additions for riders"). It was 0.6 rad.
-The aggressive rider's last contacts were heavy riders at 0.5-0.9 m/s flipping a full lean and
-full steer from side to side: a turn held at 0.6 rad of rear steer left 0.3 rad of the locomotion
-law's 0.9 rad clamp for the flip, and the rear wheel swung from clamp to clamp."""
+Most of the aggressive rider's last contacts were heavy riders at a crawl flipping a full lean
+and full steer from side to side: a turn held at 0.6 rad of rear steer left 0.3 rad of the
+locomotion law's 0.9 rad clamp for the flip, and the rear wheel swung from clamp to clamp."""
 
 from __future__ import annotations
 
@@ -38,9 +38,11 @@ def test_at_a_crawl_the_governor_predicts_no_more_than_0_5_rad_of_steady_rear_st
 
 @pytest.mark.parametrize("index, touch_t", [(3, 18.34), (112, 18.85)])
 def test_aggressive_rides_that_touched_with_0_6_rad_ride_the_minute_free_with_0_5(index, touch_t):
-    """Aggressive #3 (96 kg) and #112 (68 kg) of the seventeenth campaign touched at 18.34 and
-    18.85 s (peaks 0.102 and 0.088 rad) after a full lean and full steer thrown across at a crawl;
-    with 0.5 rad they ride the whole minute contact-free (peaks 0.074 and 0.071 rad measured)."""
+    """Aggressive #3 (96 kg) of the seventeenth campaign touched at 18.34 s (peak 0.102 rad): a
+    crawl at the rear steer's clamp with a full lean, a stop, and a start with the lean flipped
+    while the transition turned the wheel. #112 (68 kg) touched at 18.85 s (0.088 rad): the speed
+    limit's full brake from 1.68 m/s with a full lean held. With 0.5 rad both ride the whole minute
+    contact-free (peaks 0.074 and 0.071 rad measured)."""
     seed = ride_seed("aggressive", index)
     without = run_ride("aggressive", seed, touch_t + 1.0, keep_trace="never", control=default_without("rear_room"))
     assert without["first_contact_t"] == pytest.approx(touch_t, abs=0.05)
