@@ -82,23 +82,20 @@ class Recorder:
 
     def stop(self) -> dict:
         with self._control:
-            return self._stop()
-
-    def _stop(self) -> dict:
-        for s in self._subs:
-            try:
-                s.undeclare()
-            except Exception:
-                pass
-        self._subs = []
-        session = self._session_fn()
-        with self._lock:
-            if self._writer is None:
+            for s in self._subs:
+                try:
+                    s.undeclare()
+                except Exception:
+                    pass
+            self._subs = []
+            session = self._session_fn()
+            with self._lock:
+                if self._writer is None:
+                    return self.status_locked()
+                if session is not None:
+                    self._write_query_locked(session, self.topics.trace, "trace")  # the run's input trace, to its end
+                self._close_locked()
                 return self.status_locked()
-            if session is not None:
-                self._write_query_locked(session, self.topics.trace, "trace")  # the run's input trace, to its end
-            self._close_locked()
-            return self.status_locked()
 
     def status(self) -> dict:
         with self._lock:
