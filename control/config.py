@@ -12,6 +12,7 @@ import math
 
 LIMBS = ("LF", "RF", "LH", "RH")  # the limb names and their order, everywhere
 LOCOMOTION_LAWS = ("paper", "front_rear")  # ControlConfig.locomotion_law
+CONTROLLERS = ("protected", "paper")  # ControlConfig.controller
 OUTRIGGER_LIMIT_RAD = 0.088  # paper: the outriggers keep |phi_b| <= 0.088 rad (Table I measures the model's)
 FORELIMBS = ("LF", "RF")
 HINDLIMBS = ("LH", "RH")
@@ -48,6 +49,8 @@ class RobotGeometry:
         m_forward_kg: effective mass for the forward drive.
         full_lean_d_mps2: the running model's disturbance d (Eq. (state_eq_run)) of the rider's full
             lean held still, g dy / h with dy the CoG's lateral shift (0 riderless).
+        lean_set_d_mps2: the governor's disturbance bound D (control/governor.py): the full lean of
+            the heaviest rider admitted (0 riderless).
     """
 
     m_kg: float
@@ -66,6 +69,7 @@ class RobotGeometry:
     outrigger_rad: float = OUTRIGGER_LIMIT_RAD
     imu_height_m: float = 0.0  # the IMU above the wheels' contact line (for the attitude estimator)
     full_lean_d_mps2: float = 0.0
+    lean_set_d_mps2: float = 0.0
 
 
 @dataclasses.dataclass(frozen=True)
@@ -144,21 +148,15 @@ class BalanceConfig:
     """Gains of the two balance laws (paper Sec. IV); poles are our choice."""
 
     standstill_dcm_pole: float = -3.0  # DCM pole omega - K_xi/omega, so K_xi = omega (omega - pole)
-    # Eq. (u_DCM) alone settles P1y at K_xi/(K_xi - omega^2) P1yd (about 2 P1yd
-    # with these poles); adding u_ff = omega^2 P1yd, the support acceleration
-    # that holds the mass at P1yd, makes P1y settle at P1yd. False = the paper's law.
-    p1yd_feedforward: bool = True
-    # Ours (standstill.support_feedback): u += K_s V_s + K_i X_s at standstill brings the support
-    # (the sideways-rolling rear wheel) to rest where it stood; poles -3, -0.74 +- 0.39j, -0.81.
+    # The completions of the standstill law in the protected controller (ours, derived;
+    # control/standstill.py): the P1yd feed-forward omega^2 P1yd, without which Eq. (u_DCM) settles P1y
+    # at K_xi/(K_xi - omega^2) P1yd, and the support feedback u += K_s V_s + K_i X_s, which brings the
+    # sideways-rolling rear wheel to rest where it stood (poles -3, -0.74 +- 0.39j, -0.81).
     standstill_support_velocity_gain_per_s: float = 0.7
     standstill_support_position_gain_per_s2: float = 0.19
     standstill_support_integrate_below_mps: float = 0.3  # X_s integrates only while |V_s| is below this
     standstill_support_position_max_m: float = 1.5  # anti-windup of X_s (a full 0.3 rad lean needs ~1.2 m)
-    standstill_p1yd_free_m: float = 0.005  # ... faded out as |P1yd| grows to this
-    # A lean request held at standstill spins the robot up without bound (standstill.spin_share,
-    # ours): from half this yaw rate it gives way, wholly at it, and the support feedback takes the
-    # spin back down. Above the 0.73 rad/s that the riderless scenario's +-0.05 m steps reach.
-    standstill_spin_max_rps: float = 1.2
+    standstill_p1yd_free_m: float = 0.005  # the support feedback fades out as |P1yd| grows to this
     lambda1: float = -4.0  # locomotion poles lambda1, lambda2 (lambda3 = -omega)
     lambda2: float = -5.0
     k_dob_per_s: float = 5.0  # K_DOB of Eq. (V_by_DOB)
@@ -166,39 +164,10 @@ class BalanceConfig:
     v_limb_max_mps: float = 2.2  # paper: V_ox_limb = 2.2 m/s
     pole_zero_margin: float = 0.8  # speed never above this fraction of L_f omega
     steer_rate_max_rps: float = 6.0
-    # Share of that rate the drive's own push on V_ry may use (locomotion.feasible_forward_accel, ours).
+    # Share of that rate the drive's own push on V_ry may use (locomotion.feasible_forward_accel, ours;
+    # protected controller only).
     drive_steer_rate_share: float = 0.5
     locomotion_steer_max_rad: float = 0.9
-    # Ours (Controller._with_clamp_drive): with the rear steer at that clamp and the law asking for
-    # more, the drive takes over. At a crawl it delivers Eq. (u_run)'s V_ry_dot
-    # (locomotion.clamp_drive_torque) instead of the rider's torque; faster it brakes at least as a
-    # full push of the grip (DriveConfig.tau_brake_max_nm); the crawl's share is whole below the
-    # first speed and gone above the second. (A start handed over at 0.4 m/s with the wheel still
-    # at 0.7-0.9 rad held the clamp for 1-2 s and rolled onto an outrigger; a turn at 1.5-2 m/s that
-    # saturated the steer rolled over. control/README.md and docs/ROBUSTNESS.md give the figures.)
-    clamp_drive: bool = True
-    clamp_drive_full_below_mps: float = 0.4
-    clamp_drive_none_above_mps: float = 0.6
-    # Ours (Controller._clamp_crab, eleventh session): while the rear steer is at that clamp with the
-    # law asking for more, the front wheel steers toward the rear wheel's side at the envelope's
-    # servo rate (EnvelopeConfig.delta_f_rate_max_rps), over the rider's steer, and back after. Both
-    # wheels turned one way move the support sideways without the yaw whose outward push a turned
-    # rear wheel alone brings (V_oy = (L_f/L) V_ry + (L_r/L) V_ox delta_f, r = (V_ox delta_f - V_ry)/L).
-    clamp_crab: bool = True
-    # ... and the rider's steer away from the crab's side is held at 0 while it acts (ours, fifteenth
-    # session): turned against the rear wheel, the front wheel moves the support back, V_oy's
-    # (L_r/L) V_ox delta_f, and tightens the yaw. At a crawl the envelope allows the whole range
-    # (V_ox^2/L is small): in aggressive #65 a full steer took the crab's -0.21 rad back to 0 in 1 s.
-    clamp_crab_holds_steer: bool = True
-    # Ours (Controller._rear_steer_and_fore_aft, fifteenth session): held at that clamp at a crawl,
-    # the clamp widens at clamp_widen_rate_rps up to clamp_widen_max_rad more, and narrows at the
-    # same rate when the law lets go or the robot is faster. The clamp drive holds such a crawl
-    # near 0.55 m/s, where the rear wheel at 0.9 rad holds |omega xi + d| only to
-    # V_ox (L_f omega - V_ox) tan(delta_r) / L: tan 1.1 / tan 0.9 = 1.6x more. A wider clamp at
-    # once let a lean flipped at 0.5-0.8 m/s swing the wheel to 1.1 rad (aggressive 0-39: 38 -> 28).
-    clamp_widen_max_rad: float = 0.2
-    clamp_widen_rate_rps: float = 0.2
-    clamp_widen_below_mps: float = 0.6
     min_rolling_speed_mps: float = 0.15  # |R_r omega_r cos delta_r| floor in the steering law
     wheel_accel_filter_hz: float = 20.0  # low-pass for omega_r dot
 
@@ -220,84 +189,31 @@ class DriveConfig:
 
 
 @dataclasses.dataclass(frozen=True)
-class EnvelopeConfig:
-    """Envelope protection (ours, control/envelope.py): the roll budget and the front steer's rate."""
+class GovernorConfig:
+    """The protection layer's constants (ours, control/governor.py, docs/governor.md): all of them."""
 
-    enabled: bool = True
-    # The governor keeps the predicted steady-state roll within this fraction of the
-    # outrigger angle (0.088 rad -> 0.055 rad): the rest is for transients and noise. 0.68
-    # (0.060 rad) until the seventeenth session: the aggressive rider's contacts were touches
-    # (0.088-0.094 rad) of full leans released or flipped at 0.5-1.5 m/s (docs/ROBUSTNESS.md).
-    roll_budget_fraction: float = 0.62
-    delta_f_rate_max_rps: float = 0.6  # full grip steer (0.15 rad) in 0.25 s
-    # ... and slower with speed (envelope.delta_f_rate_limit_rps, ours): the steer's rate term
-    # (L_r/L) V_ox delta_f_dot pushes the pendulum like a lean; held to about half a full lean's
-    # d = omega^2 e = 0.096 m/s^2. 0.6 rad/s up to 0.22 m/s, 0.15 rad/s at 0.9 m/s, 0.07 at 2 m/s.
-    steer_rate_accel_max_mps2: float = 0.05
-    # Time constant of the disturbance estimate the governor predicts with: 1/K_VEF,
-    # the rate at which the VEF itself follows the disturbance.
-    disturbance_filter_s: float = 1.0
-    # The steady rear steer the governor allows: 0.55 of the locomotion law's 0.9 rad clamp, the
-    # rest for transients (cos 0.5 = 0.88: the steering law stays well-conditioned). 0.6 until the
-    # eighteenth session: most of the aggressive rider's last contacts were heavy riders at a crawl
-    # flipping a full lean and full steer, and a turn held at 0.6 rad left 0.3 rad of the clamp for
-    # the flip; the rear steer swung clamp to clamp (docs/ROBUSTNESS.md). Of the seventeenth
-    # campaign's 11 failing aggressive rides 0.45 / 0.5 / 0.55 rad freed 7 / 9 / 8 (0.45 and 0.55
-    # each with a new roll past 0.2 rad), and 0.5 rode aggressive 0-79 all contact-free (77 with 0.6).
-    rear_steer_ss_max_rad: float = 0.5
-    # The rider's (and the remote's) steer may bring the predicted steady roll to this share of the
-    # budget (0.75 x 0.060 = 0.045 rad). A full-steer step overshoots its steady roll in MuJoCo by
-    # 1.17-1.40x at 1.3-2.0 m/s (the linear model: a few percent), which took the whole budget to
-    # 0.070-0.076 rad, 12 mrad from the outriggers; the share keeps the peak near the budget.
-    steer_budget_share: float = 0.75
-    # The roll brake (envelope.roll_brake_share, ours): above roll_brake_above_mps, a measured
-    # |phi_b| past the roll budget that is still growing brakes, with the motor's whole torque by
-    # roll_brake_full_share x the budget (0.078 rad, 10 mrad before the outriggers). The governor
-    # bounds a predicted steady state; MuJoCo's roll under a held lean at speed creeps past it
-    # (docs/ROBUSTNESS.md), and slowing down shrinks that response (1/(L_f omega - V_ox)). From the
-    # budget, not below: full steer's steady turn rolls 1.1-1.15x its 0.75 share (0.050 rad) and a
-    # brake from 0.6x the budget made such a turn surge (1.5 -> 0.6 -> 1.5 m/s every 3.6 s).
-    # Not at a crawl: there the rear steer's clamp drive balances with the same motor.
-    roll_brake_from_share: float = 1.0
-    roll_brake_full_share: float = 1.3
-    roll_brake_above_mps: float = 0.6
-    # A held disturbance (a lean, a slope) may use this share of the budget at the speed limit
-    # (Envelope.speed_allowance_mps, ours); the rest is room for the lean to be reversed, the
-    # aggressive rider's habit: a full lean flipped to the other side at the limit is a step of
-    # twice the lean. Full throttle, a full lean held 4 s and flipped (tests/test_lean_room.py):
-    # peak |phi_b| 0.089 rad and 7 outrigger contacts with 0.8 (the held lean at 1.68 m/s), 0.088
-    # with 0.6, 0.084 with 0.45, 0.064 with 0.35 (at 0.80 m/s). A third of a full lean still allows
-    # 1.96 m/s, two thirds 1.31 m/s (docs/ROBUSTNESS.md, eighth session).
-    held_disturbance_share: float = 0.35
-    # Lean memory (Envelope.speed_allowance_mps, ours, eleventh session): the largest held
-    # disturbance of the last lean_memory_s (peak-hold of its slow part, fading with that time
-    # constant), thrown again at once from upright, may use this share of the budget at the speed
-    # limit. A rider who throws full leans is slowed (full leans of 45-105 kg riders, d = 0.10-0.18
-    # m/s^2 measured: 1.87-1.30 m/s); one who has not keeps the paper's 2.2 m/s. Full-lean steps at
-    # 1.6-2.2 m/s were two thirds of the aggressive rider's first contacts (docs/ROBUSTNESS.md,
-    # eleventh session).
-    lean_memory_share: float = 1.0
-    lean_memory_s: float = 30.0
-    # The memory's prior (ours, fourteenth session): each ride begins as if the rider it was told of
-    # had just held a full lean (this share of RobotGeometry.full_lean_d_mps2: 0.116 m/s^2 for the
-    # nominal 70 kg rider), fading as any remembered lean does. A newcomer's first full lean thrown at
-    # 1.6-2.2 m/s was all eleven of the thirteenth campaign's newcomer contacts, six in the first 11
-    # s, while the memory had seen nothing: the top speed now rises from 1.76 m/s to the paper's
-    # 2.2 m/s over the first ~20 s instead (docs/ROBUSTNESS.md, fourteenth session). 0: off.
-    lean_memory_prior_share: float = 1.0
-    # The remote's P1yd moves toward its target at this rate in locomotion (ours): full range
-    # (0.065 m) in 1.3 s. A P1yd step is a step of the desired lean the steering law must first
-    # steer away from to reach; at 0.7-1 m/s with the turn it asks for, the rear steer swung
-    # across and the roll overshot the steady state by ~60 % to the outriggers (all five riderless
-    # contacts of the fifteenth campaign, each a P1yd step with steer). With 0.25 (until the
-    # fifteenth session) they touched; with 0.1 three still did; with 0.05 none, and the riderless
-    # campaign went from 195 to 199 of 200 contact-free (docs/ROBUSTNESS.md, sixteenth session).
-    # At standstill P1yd is not rate limited (Envelope.step_standstill): the DCM law of Eq. (u_DCM)
-    # takes its steps.
-    p1yd_rate_max_mps: float = 0.05
-    # Feed delta_f into the observer's model (Eq. (V_by_DOB)), so the VEF does not
-    # amplify the rider's own steering (False: the paper's footnote read literally).
-    delta_f_feedforward: bool = True
+    # The model's roll bound as a share of the outrigger angle (0.088 rad -> 0.048 rad): the other
+    # 0.040 rad is the model-mismatch margin, MuJoCo's largest departure from the model under the
+    # disturbance set (the rider's reaction to a thrown lean; docs/governor_margin.py).
+    roll_limit_fraction: float = 0.545
+    # The model's rear steer bound, 0.3 rad inside the steering law's 0.9 rad clamp: the rear steer's
+    # departure from the model under thrown leans (docs/governor_margin.py) stays off the clamp.
+    rear_steer_limit_rad: float = 0.6
+    # Share of the steering law's rate limit the prediction may use; the rest follows omega_r_dot's term.
+    rear_steer_rate_share: float = 0.6
+    horizon_s: float = 4.0  # past the slowest closed-loop pole's settling (-omega: e^-12 by 4 s)
+    sample_s: float = 0.05  # prediction spacing after the first 0.2 s (which is sampled every 0.01 s)
+    steer_servo_s: float = 0.03  # the front steering servo's time constant in the model
+    front_steer_rate_rps: float = 0.6  # the front steer command's rate: full grip steer (0.15 rad) in 0.25 s
+    v_min_mps: float = 0.2  # the grid's lowest speed: the locomotion law's lowest (ModeConfig.locomotion_on_speed_mps)
+    v_step_mps: float = 0.1  # the speed grid's spacing; the frozen-speed model holds across one step
+    disturbance_filter_s: float = 1.0  # d_slow follows the observer at 1/K_VEF, the VEF's own pace
+    # Below this speed a full lean saturates the rear steer before it rolls the robot far (Eq. (K_P)'s
+    # response to d: delta_r grows as V_ox falls, phi_b as it rises): there, outside the set, the speed
+    # limit may rise and the drive at the rear steer's clamp may accelerate; above it neither.
+    crawl_speed_mps: float = 0.5
+    # A remote lean held at standstill spins the robot up without bound; from half this yaw rate it gives way (standstill.spin_share).
+    standstill_spin_max_rps: float = 1.2
 
 
 @dataclasses.dataclass(frozen=True)
@@ -419,16 +335,17 @@ class ControlConfig:
     balance: BalanceConfig = BalanceConfig()
     drive: DriveConfig = DriveConfig()
     mode: ModeConfig = ModeConfig()
-    envelope: EnvelopeConfig = EnvelopeConfig()
+    governor: GovernorConfig = GovernorConfig()
     front_rear: FrontRearConfig = FrontRearConfig()
-    # "paper": Eq. (u_run) with the VEF and the envelope governor; "front_rear": both steered wheels
-    # balance above front_rear.active_above_mps (control/front_rear.py, ours).
+    # "protected": the paper's laws with the protection layer (control/governor.py); "paper": the
+    # paper's laws as published, with only its gaps filled (the mode machine, fallen).
+    controller: str = "protected"
+    # "paper": Eq. (u_run) with the VEF; "front_rear": both steered wheels balance above
+    # front_rear.active_above_mps (control/front_rear.py, ours; with the protected controller only).
     locomotion_law: str = "paper"
-    # Where phi_b and pitch come from: "imu" (default: the IMU's own attitude output, MuJoCo's
-    # orientation plus noise and bias) or "estimator" (our complementary filter of the gyro and the
-    # accelerometer, control/attitude.py); the estimate is published either way. Not yet the default:
-    # on the cant a start on the estimate turned the robot round (twin/README.md).
-    attitude_source: str = "imu"
+    # Where phi_b and pitch come from: "estimator" (our complementary filter of the gyro and the
+    # accelerometer, control/attitude.py) or "imu" (the IMU's own attitude output, for comparison).
+    attitude_source: str = "estimator"
     attitude_filter_s: float = 1.0
     vef_enabled: bool = True
     balance_rate_hz: float = 500.0  # the twin samples sensors and runs balance at this rate

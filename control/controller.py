@@ -14,10 +14,11 @@ from typing import NamedTuple
 import numpy as np
 
 from control import clearance, fore_aft, front_rear, inputs, locomotion, neck, standstill
-from control.envelope import Envelope, EnvelopeStatus, delta_f_model_dot, roll_brake_share
+from control.closed_loop import delta_f_model_dot
+from control.governor import Governor, GovernorStatus
 from control.estimation import Estimate, estimate, ground_wheel_speed
 from control.gains import GainSchedule, Gains, check_stable
-from control.config import FORELIMBS, LIMBS, LOCOMOTION_LAWS, ControlConfig, RobotGeometry, speed_limit_mps
+from control.config import CONTROLLERS, FORELIMBS, LIMBS, LOCOMOTION_LAWS, ControlConfig, RobotGeometry, speed_limit_mps
 from control.attitude import ComplementaryFilter
 from control.cpg import Cpg
 from control.ik import LevenbergMarquardtIK
@@ -120,26 +121,22 @@ class Controller:
                                       / (geometry.m_lateral_rear_kg * geometry.r_r_m**2))
         self.torque_per_accel = standstill.lateral_torque_per_accel(geometry.m_lateral_rear_kg, geometry.r_r_m, geometry.l_m, geometry.l_f_m)
         self.v_limit_mps = speed_limit_mps(geometry, config.balance)
-        e = config.envelope
-        self.envelope = Envelope(
-            geometry.omega_rps, geometry.l_m, geometry.l_f_m, geometry.l_eq_m, config.balance.lambda1, config.balance.lambda2,
-            roll_budget_rad=e.roll_budget_fraction * geometry.outrigger_rad,
-            front_steer_max_rad=config.drive.front_steer_max_rad,
-            delta_f_rate_max_rps=e.delta_f_rate_max_rps,
-            disturbance_filter_s=e.disturbance_filter_s,
-            min_speed_mps=config.mode.locomotion_on_speed_mps,
-            p1yd_rate_max_mps=e.p1yd_rate_max_mps,
-            rear_steer_ss_max_rad=e.rear_steer_ss_max_rad,
-            steer_budget_share=e.steer_budget_share,
-            steer_rate_accel_max_mps2=e.steer_rate_accel_max_mps2,
-            held_disturbance_share=e.held_disturbance_share,
-            lean_memory_share=e.lean_memory_share, lean_memory_s=e.lean_memory_s,
-            lean_memory_prior_mps2=e.lean_memory_prior_share * geometry.full_lean_d_mps2,
-        )
+        if config.controller not in CONTROLLERS:
+            raise ValueError(f"controller must be one of {list(CONTROLLERS)}, got {config.controller!r}")
+        self.protected = config.controller == "protected"
+        # The protection layer (control/governor.py): the protected controller only.
+        self.governor = Governor(
+            geometry.omega_rps, geometry.l_m, geometry.l_f_m, geometry.l_eq_m,
+            (config.balance.lambda1, config.balance.lambda2), geometry.lean_set_d_mps2, geometry.outrigger_rad,
+            config.drive.front_steer_max_rad, self.v_limit_mps, config.balance.steer_rate_max_rps, config.governor,
+        ) if self.protected else None
+        self._status = GovernorStatus(geometry.outrigger_rad, config.drive.front_steer_max_rad)
         if config.attitude_source not in ("imu", "estimator"):
             raise ValueError(f"attitude_source must be 'imu' or 'estimator', got {config.attitude_source!r}")
         if config.locomotion_law not in LOCOMOTION_LAWS:
             raise ValueError(f"locomotion_law must be one of {list(LOCOMOTION_LAWS)}, got {config.locomotion_law!r}")
+        if config.locomotion_law == "front_rear" and not self.protected:
+            raise ValueError("locomotion_law 'front_rear' runs with the protected controller only")
         cf = config.front_rear
         self.front_rear = front_rear.FrontRearBalance(  # its gain table only when the law is chosen
             front_rear.GainTable(geometry.omega_rps, geometry.l_m, geometry.l_f_m, cf) if config.locomotion_law == "front_rear" else None,
@@ -167,14 +164,15 @@ class Controller:
         self.cpg = Cpg(c.gait)
         g = self.gain_schedule.current
         self.vef = VirtualExternalForce(g.k_dob, g.k_vef)
-        self.envelope.reset()
+        if self.governor is not None:
+            self.governor.reset()
         self.rear_steer_target_rad = self.modes.standstill_sign * HALF_PI
         self.prev_wheel_rps: float | None = None
         self.wheel_accel_rps2 = 0.0
         self.ground_wheel_rps: float | None = None  # estimation.ground_wheel_speed
         self.at_clamp = False  # the rear steer at its clamp with the law pushing into it (this tick)
-        self.crab_rad = 0.0  # the front steer _clamp_crab adds
-        self.clamp_widen_rad = 0.0  # how far the rear steer's clamp has widened (BalanceConfig.clamp_widen_max_rad)
+        self.delta_f_rad = 0.0  # the front steer commanded last tick, and its rate
+        self.delta_f_rate_rps = 0.0
         self._alpha_dt, self._alpha = None, 0.0
         self.limb_clock_s = 0.0
         self.limb_elapsed_s = 0.0
@@ -221,7 +219,9 @@ class Controller:
         g = self.geometry
         self.k_xi = standstill.k_xi_for_dcm_pole(g.omega_rps, gains.standstill_pole)
         self.lambdas = gains.locomotion_poles
-        self.envelope.set_gains(gains.locomotion_poles, gains.envelope_margin * g.outrigger_rad)
+        # The governor's sets are rebuilt for the gains a ramp ends at, not for every step of it.
+        if self.governor is not None and (gains is self.gain_schedule.target or self._applied_gains is None):
+            self.governor.set_gains(gains.locomotion_poles, gains.envelope_margin * g.outrigger_rad)
         self.vef.k_dob_per_s, self.vef.k_vef_per_s = gains.k_dob, gains.k_vef
         self._applied_gains = gains
 
@@ -276,48 +276,46 @@ class Controller:
             self.vef.reset(e.v_by_mps)
             self._fr_active = False  # the front-and-rear law starts afresh (Controller._front_rear_active)
             self.rear_steer_target_rad = e.delta_r_rad
-            self.crab_rad = self.clamp_widen_rad = 0.0
         return mode
 
     def _locomotion(self, e: Estimate, d: inputs.Demand, front_steer_rad: float, dt_s: float) -> "LawOutput":
-        """Eqs. (u_run), (K_P), the VEF of Eq. (V_by_DOB), the envelope and the steering-rate law."""
-        g, c, env = self.geometry, self.config, self.envelope
+        """Eqs. (u_run), (K_P), the VEF of Eq. (V_by_DOB) and the steering-rate law; the governor's references."""
+        g, c, gov = self.geometry, self.config, self.governor
         p1y, v_ox, v_ry, v_by = e.p1y_m, e.v_ox_mps, e.v_ry_mps, e.v_by_mps
-        v_byd = 0.0
         v_ox_gain = min(max(v_ox, 0.0), self.v_limit_mps)
         gains = locomotion.running_gains(g.omega_rps, v_ox_gain, g.l_m, g.l_f_m, *self.lambdas)
-        v_byd_vef = None
+        v_byd_vef = 0.0
         if c.vef_enabled:
             model_dot = v_by_model_dot(g.omega_rps, p1y, self._p1yd_applied, v_ox, g.l_m, v_ry)
-            if c.envelope.delta_f_feedforward:
-                # The angle measured (the crab's included); the rate the envelope's own: with the
-                # crab's rate fed in too, its push went unobserved (first 40 aggressive rides: 1 capsize).
-                model_dot += delta_f_model_dot(v_ox, g.l_m, g.l_f_m, front_steer_rad, env.delta_f_rate_rps)
+            if self.protected:
+                # delta_f fed into the observer's model (control/closed_loop.py): the VEF then adapts to the
+                # rider's weight shift and to real disturbances, not to the rider's own steering.
+                model_dot += delta_f_model_dot(v_ox, g.l_m, g.l_f_m, front_steer_rad, self.delta_f_rate_rps)
             v_byd_vef = self.vef.step(v_by, model_dot, dt_s)
-        d_ext = -self.vef.v_by_dob_mps2 - g.omega_rps**2 * self._p1yd_applied if c.vef_enabled else 0.0
         if c.locomotion_law == "front_rear" and self._front_rear_active(e):
             return self._locomotion_front_rear(e, d, dt_s)
-        steer = self._steer_beside_crab(d.steer)
-        if c.envelope.enabled:
-            delta_f, p1yd, v_byd_vef = env.step(v_ox_gain, steer, d.p1yd_request_m, v_byd_vef, d_ext, dt_s,
-                                                rider_lean_input=not d.use_remote)
-        else:  # the paper's inputs as they come (the ablation of our envelope)
-            delta_f, p1yd = inputs.front_steer_from_grip(d.steer, c.drive), d.p1yd_request_m
-        if v_byd_vef is not None:
-            self.vef.v_byd_mps = v_byd = v_byd_vef  # the VEF saturates (no wind-up)
-        delta_f = self._clamp_crab(delta_f, dt_s)
+        v_limit = self.v_limit_mps
+        if self.protected:
+            if c.vef_enabled:  # the observer's disturbance less what P1yd accounts for (Eq. (V_by_DOB))
+                gov.observe(-self.vef.v_by_dob_mps2 - g.omega_rps**2 * self._p1yd_applied, dt_s)
+            request = np.array([max(-1.0, min(1.0, d.steer)) * c.drive.front_steer_max_rad, d.p1yd_request_m, v_byd_vef])
+            x0 = np.array([p1y, v_by, v_ry, front_steer_rad])
+            delta_f, p1yd, v_byd = (float(x) for x in gov.step(v_ox, x0, request, dt_s))
+            if c.vef_enabled:
+                self.vef.v_byd_mps = v_byd  # the VEF saturates at what the governor allows (no wind-up)
+            v_limit = min(v_limit, gov.status.speed_limit_mps)
+        else:  # the paper's inputs as they come
+            delta_f, p1yd, v_byd = inputs.front_steer_from_grip(d.steer, c.drive), d.p1yd_request_m, v_byd_vef
+        self._front_steer(delta_f, dt_s)
         u = locomotion.running_input(gains, p1y, p1yd, v_by, v_byd, v_ry)
         demand = self._rear_steer_and_fore_aft(u, e, d.tau_demand_nm, dt_s)
-        v_limit = env.speed_limit_mps(self.v_limit_mps, v_ox) if c.envelope.enabled else self.v_limit_mps
         tau = inputs.speed_limited(demand + self.tau_fore_aft_nm, v_ox, v_limit, c.drive)
-        if c.envelope.enabled and v_ox > c.envelope.roll_brake_above_mps:
-            # A measured roll past the budget and still growing brakes (ours): the governor predicts a steady state.
-            k = roll_brake_share(e.roll_rad, env.roll_budget_rad, c.envelope.roll_brake_from_share,
-                                 c.envelope.roll_brake_full_share)
-            if k > 0.0 and e.roll_rad * e.roll_rate_rps > 0.0:
-                tau = min(tau, -k * c.drive.tau_drive_max_nm)
-                env.mark_limited("speed")
         return LawOutput(u, v_byd, delta_f, p1yd, self._with_clamp_drive(tau, u, e))
+
+    def _front_steer(self, delta_f_rad: float, dt_s: float) -> None:
+        """Remember the front steer commanded and its rate (the observer's delta_f terms)."""
+        self.delta_f_rate_rps = (delta_f_rad - self.delta_f_rad) / dt_s if dt_s > 0 else 0.0
+        self.delta_f_rad = delta_f_rad
 
     def _rear_steer_and_fore_aft(self, u_mps2: float, e: Estimate, tau_demand_nm: float, dt_s: float) -> float:
         """Both locomotion laws: V_ry_dot = u to the rear steer by the steering-rate equation (after
@@ -329,20 +327,19 @@ class Controller:
             c.balance.min_rolling_speed_mps, c.balance.steer_rate_max_rps,
         )
         b = c.balance
-        lim = b.locomotion_steer_max_rad + self.clamp_widen_rad
+        lim = b.locomotion_steer_max_rad
         self.rear_steer_target_rad = max(-lim, min(lim, self.rear_steer_target_rad + rate * dt_s))
-        # At the clamp with the law pushing on into it: the drive takes over (_with_clamp_drive).
+        # At the clamp with the law pushing on into it: the drive takes over (_with_clamp_drive, protected).
         pushing = abs(self.rear_steer_target_rad) >= lim and rate * self.rear_steer_target_rad > 0.0
-        self.at_clamp = b.clamp_drive and pushing
-        # Held there at a crawl the clamp widens; it narrows again at the same rate (BalanceConfig.clamp_widen_max_rad).
-        widen = pushing and e.v_ox_mps < b.clamp_widen_below_mps
-        step = b.clamp_widen_rate_rps * dt_s
-        self.clamp_widen_rad = min(b.clamp_widen_max_rad, self.clamp_widen_rad + step) if widen else max(0.0, self.clamp_widen_rad - step)
+        self.at_clamp = self.protected and pushing
         self.tau_fore_aft_nm = (
             fore_aft.perturbation_torque(self.cpg.theta_rad, c.fore_aft.accel_amplitude_mps2, g.m_kg, g.r_r_m, self.duty_by_limb)
             if c.fore_aft.enabled and self.cpg.gait != "stop"
             else 0.0
         )
+        if not self.protected:
+            return tau_demand_nm
+        # The drive-rate feasibility (ours): the drive's own push on V_ry within what the steer's rate cancels.
         a_max = locomotion.feasible_forward_accel(e.v_ox_mps, e.delta_r_rad, c.balance.steer_rate_max_rps,
                                                   c.balance.drive_steer_rate_share, c.balance.min_rolling_speed_mps)
         tau_max = g.m_forward_kg * g.r_r_m * a_max
@@ -352,140 +349,131 @@ class Controller:
         """The front-and-rear law's speed range, with hysteresis; a bumpless hand-over either way."""
         c, v = self.config.front_rear, e.v_ox_mps
         active = v >= c.active_above_mps or (self._fr_active and v > c.inactive_below_mps)
-        if active and not self._fr_active:  # from the front steer the envelope left, no integral yet
-            self.front_rear.reset(self.envelope.delta_f_rad)
+        if active and not self._fr_active:  # from the front steer the governor left, no integral yet
+            self.front_rear.reset(self.delta_f_rad)
             self._p1y_target_m = 0.0
         elif self._fr_active and not active:
             self.vef.reset(e.v_by_mps)
+            self.governor.v_applied = np.array([self.delta_f_rad, 0.0, 0.0])
         self._fr_active = active
         return active
 
     def _locomotion_front_rear(self, e: Estimate, d: inputs.Demand, dt_s: float) -> "LawOutput":
         """Both steered wheels balance (control/front_rear.py); the rear through the paper's steering-rate law."""
-        g, c, env, fr = self.geometry, self.config, self.envelope, self.front_rear
+        g, c, gov, fr = self.geometry, self.config, self.governor, self.front_rear
         cf = c.front_rear
         v_ox = e.v_ox_mps
-        p1yd_req = env.rate_limited_p1yd(env.limit_p1yd(d.p1yd_request_m), dt_s) if d.use_remote else None
+        p1yd_req = gov.limit_p1yd(d.p1yd_request_m) if d.use_remote else None
         # The observer of Eq. (V_by_DOB), the front steer in its model: the disturbance (a lean, a slope).
         model_dot = v_by_model_dot(g.omega_rps, e.p1y_m, 0.0, v_ox, g.l_m, e.v_ry_mps)
         model_dot += delta_f_model_dot(v_ox, g.l_m, g.l_f_m, fr.delta_f_rad, fr.delta_f_rate_rps)
         self.vef.step(e.v_by_mps, model_dot, dt_s)
-        env.observe_standstill_disturbance(-self.vef.v_by_dob_mps2, dt_s)  # the slow part, as the governor keeps it
+        gov.observe(-self.vef.v_by_dob_mps2, dt_s)  # the slow part, as the governor keeps it
         # The turn is sized for the speed a moment from now: braking in a leaned turn tightens it.
         a_x = min(0.0, d.tau_demand_nm) * cf.brake_share_min / (g.m_forward_kg * g.r_r_m)
         v_soon = max(0.0, v_ox + a_x * cf.stand_up_horizon_s)
         lean_max, steer_max = front_rear.turn_accel_max(cf, v_soon, g.l_m)
-        target = front_rear.lean_target(d.steer, p1yd_req, env.p1y_limit_m, env.d_slow_mps2, g.omega_rps, lean_max, steer_max)
+        target = front_rear.lean_target(d.steer, p1yd_req, gov.p1y_limit_m, gov.d_slow_mps2, g.omega_rps, lean_max, steer_max)
         self._p1y_target_m += (target - self._p1y_target_m) * min(1.0, dt_s / cf.target_filter_s)
         # The steady turn's front wheel: a = omega^2 P1y* + d, delta_f* = L a / V^2 (rear straight).
-        a_turn = g.omega_rps**2 * self._p1y_target_m + env.d_slow_mps2
+        a_turn = g.omega_rps**2 * self._p1y_target_m + gov.d_slow_mps2
         lim_f = cf.steer_turn_max_rad
         df_target = max(-lim_f, min(lim_f, g.l_m * a_turn / max(v_ox, cf.active_above_mps) ** 2))
         u = fr.step(max(v_ox, 0.0), e.p1y_m, self._p1y_target_m, e.v_by_mps, e.v_ry_mps, dt_s, df_target)
-        env.delta_f_rad, env.delta_f_rate_rps = fr.delta_f_rad, fr.delta_f_rate_rps
+        self._front_steer(fr.delta_f_rad, dt_s)
         demand = self._rear_steer_and_fore_aft(u, e, d.tau_demand_nm, dt_s)
-        wanted = front_rear.lean_target(d.steer, p1yd_req, env.p1y_limit_m, env.d_slow_mps2, g.omega_rps, lean_max)
+        wanted = front_rear.lean_target(d.steer, p1yd_req, gov.p1y_limit_m, gov.d_slow_mps2, g.omega_rps, lean_max)
         limited = ("steer",) if abs(wanted - target) > 1e-4 and abs(d.steer) > 1e-3 else ()
-        env.status = EnvelopeStatus(
-            roll_budget_rad=env.roll_budget_rad,
+        gov.status = GovernorStatus(
+            roll_budget_rad=gov.roll_limit_rad,
             steer_limit_rad=c.drive.front_steer_max_rad,
             limiting=bool(limited), limited=limited,
             predicted_roll_rad=-math.asin(max(-1.0, min(1.0, self._p1y_target_m / g.l_eq_m))),
-            predicted_yaw_rate_rps=(g.omega_rps**2 * self._p1y_target_m + env.d_slow_mps2) / max(v_ox, 0.3),
+            predicted_yaw_rate_rps=(g.omega_rps**2 * self._p1y_target_m + gov.d_slow_mps2) / max(v_ox, 0.3),
+            speed_limit_mps=self.v_limit_mps,
         )
         if demand < 0.0:  # stand up, then brake
             demand *= front_rear.brake_share(cf, e.roll_rad)
         tau = inputs.speed_limited(demand + self.tau_fore_aft_nm, v_ox, self.v_limit_mps, c.drive)
         return LawOutput(u, 0.0, fr.delta_f_rad, self._p1y_target_m, self._with_clamp_drive(tau, u, e))
 
-    def _steer_beside_crab(self, steer: float) -> float:
-        """The rider's (or remote's) steer the envelope gets: 0 while the crab acts and the steer points
-        away from the rear wheel's side (BalanceConfig.clamp_crab_holds_steer, ours). `at_clamp` is the last tick's."""
-        b = self.config.balance
-        if b.clamp_crab and b.clamp_crab_holds_steer and self.at_clamp and steer * self.rear_steer_target_rad < 0.0:
-            return 0.0
-        return steer
-
-    def _clamp_crab(self, delta_f_rad: float, dt_s: float) -> float:
-        """The front steer while the rear steer is at its clamp (ours, BalanceConfig.clamp_crab): toward
-        the rear wheel's side at the envelope's servo rate, over the rider's steer; back at the same
-        rate after. `at_clamp` is the last tick's (the rear steer is decided after the front)."""
-        c = self.config
-        lim = c.drive.front_steer_max_rad
-        goal = math.copysign(lim, self.rear_steer_target_rad) if (c.balance.clamp_crab and self.at_clamp) else 0.0
-        step = c.envelope.delta_f_rate_max_rps * dt_s
-        self.crab_rad = new = self.crab_rad + max(-step, min(step, goal - self.crab_rad))
-        if new != 0.0:
-            self.envelope.mark_limited("steer")  # said in the state: the rider's steer is overridden
-        return max(-lim, min(lim, delta_f_rad + new))
-
     def _with_clamp_drive(self, tau_nm: float, u_mps2: float, e: Estimate) -> float:
-        """The locomotion drive torque at the rear steer's clamp (ours, control/README.md): at a crawl
-        the law's V_ry_dot through the wheel (locomotion.clamp_drive_torque), faster at least a full
-        brake; the two blended by locomotion.clamp_drive_weight. Within the motor's torque."""
+        """The locomotion drive torque with the rear steer at its clamp and the law pushing on into it
+        (ours, kept: docs/governor.md): the steer can turn no further, so Eq. (u_run)'s V_ry_dot comes
+        from the wheel's own acceleration, R_r omega_r_dot sin(delta_r) (locomotion.clamp_drive_torque),
+        in place of the rider's torque (above GovernorConfig.crawl_speed_mps, only where it drives
+        less). Within the motor's torque."""
         c, g = self.config, self.geometry
         if self.at_clamp:
-            self.envelope.mark_limited("rear_steer")  # said in the state: the drive balances or brakes
-            w = locomotion.clamp_drive_weight(e.v_ox_mps, c.balance.clamp_drive_full_below_mps,
-                                              c.balance.clamp_drive_none_above_mps)
-            crawl = (locomotion.clamp_drive_torque(u_mps2, e.delta_r_rad, g.m_lateral_rear_kg * g.r_r_m,
-                                                   c.mode.transition_lateral_authority_min) if w > 0.0 else 0.0)
-            tau_nm = (1.0 - w) * min(tau_nm, -c.drive.tau_brake_max_nm) + w * crawl
+            self.governor.mark_limited("rear_steer")  # said in the state: the drive balances
+            crawl = locomotion.clamp_drive_torque(u_mps2, e.delta_r_rad, g.m_lateral_rear_kg * g.r_r_m,
+                                                  c.mode.transition_lateral_authority_min)
+            # Faster than a crawl it may brake, never drive harder than the (speed-limited) rider:
+            # speed grows the roll's response (Eq. (K_P)).
+            tau_nm = crawl if e.v_ox_mps < c.governor.crawl_speed_mps else min(tau_nm, crawl)
         lim = c.drive.tau_drive_max_nm
         return max(-lim, min(lim, tau_nm))
 
     def _standstill_or_transition(self, e: Estimate, d: inputs.Demand, mode: str, dt_s: float) -> "LawOutput":
         """Eqs. (u_DCM), (tau_drive) with our support feedback; the transition's vectoring."""
-        g, c, env = self.geometry, self.config, self.envelope
+        g, c, gov = self.geometry, self.config, self.governor
         p1y, delta_r = e.p1y_m, e.delta_r_rad
         self.tau_fore_aft_nm = 0.0
         spin = 0.0
-        if c.envelope.enabled:
+        if self.protected:
             # Standstill balance assumes delta_f = 0 (paper, before Eq. (tau_drive)): with the front
             # wheel turned, the sideways-driven rear wheel spins the robot about its front contact.
             # The transition carries no lean request: P1yd returns to 0 while delta_r travels.
-            delta_f, p1yd = env.step_standstill(0.0 if mode == TRANSITION else d.p1yd_request_m, dt_s)
-            spin = standstill.spin_share(e.yaw_rate_rps, p1yd, e.v_ry_mps, c.balance.standstill_spin_max_rps)
+            delta_f, p1yd = gov.standstill(0.0 if mode == TRANSITION else d.p1yd_request_m, dt_s)
+            spin = standstill.spin_share(e.yaw_rate_rps, p1yd, e.v_ry_mps, c.governor.standstill_spin_max_rps)
             if spin > 0.0:  # a lean request driving the spin gives way, and the support feedback comes back
-                p1yd = env.p1yd_m = p1yd * (1.0 - spin)
-                env.mark_limited("p1yd")
+                p1yd *= 1.0 - spin
+                gov.v_applied[1] = p1yd
+                gov.mark_limited("p1yd")
         else:
             delta_f, p1yd = inputs.front_steer_from_grip(d.steer, c.drive), d.p1yd_request_m
+        self._front_steer(delta_f, dt_s)
         u = standstill.dcm_input(p1y, e.p1y_dot_mps, p1yd, self.k_xi, g.omega_rps)
-        if c.balance.p1yd_feedforward:
+        if self.protected:
             u += standstill.p1yd_feedforward(p1yd, g.omega_rps)
         if mode == TRANSITION:
             tau = self._transition(u, d.tau_demand_nm, e.v_ox_mps, e.omega_r_rps, delta_r, dt_s)
         else:
-            # Standstill and support: Eq. (tau_drive), rear wheel held at +-pi/2, and the
-            # support brought to rest where it stood (standstill.support_feedback).
+            # Standstill and support: Eq. (tau_drive), rear wheel held at +-pi/2; in the protected
+            # controller the support brought to rest where it stood (standstill.support_feedback).
             self.rear_steer_target_rad = self.modes.standstill_goal(delta_r)
-            # A remote lean (P1yd) held at standstill needs the support to keep accelerating
-            # (u_ff = omega^2 P1yd): the support is brought to rest only when no lean is asked
-            # for, or when the spin that lean drives has made it give way (spin above).
-            hold = max(0.0, 1.0 - abs(p1yd) / c.balance.standstill_p1yd_free_m, spin)
-            v_s = (g.l_f_m / g.l_m) * e.v_ry_mps
-            lim_x = c.balance.standstill_support_position_max_m
-            if abs(v_s) < c.balance.standstill_support_integrate_below_mps:
-                # Conditional integration (anti-windup): a shove that sends the support off fast
-                # is not a lean to hold; integrating it dragged the robot back and made it swing.
-                self.support_x_m = max(-lim_x, min(lim_x, self.support_x_m + hold * v_s * dt_s))
-            u += hold * standstill.support_feedback(
-                v_s, self.support_x_m, c.balance.standstill_support_velocity_gain_per_s,
-                c.balance.standstill_support_position_gain_per_s2)
-            # Held still, the body settles at P1y = -e: the lean the locomotion governor will meet.
-            if hold == 1.0:
-                env.observe_standstill_disturbance(-(g.omega_rps**2) * p1y, dt_s)
+            if self.protected:
+                u += self._support_feedback(e, p1yd, spin, dt_s)
             tau = standstill.standstill_drive_torque(u, delta_r, self.torque_per_accel)
         tau = max(-c.drive.tau_drive_max_nm, min(c.drive.tau_drive_max_nm, tau))
         return LawOutput(u, 0.0, delta_f, p1yd, tau)
+
+    def _support_feedback(self, e: Estimate, p1yd: float, spin: float, dt_s: float) -> float:
+        """standstill.support_feedback with its conditional integration; the disturbance held still."""
+        g, b = self.geometry, self.config.balance
+        # A remote lean (P1yd) held at standstill needs the support to keep accelerating
+        # (u_ff = omega^2 P1yd): the support is brought to rest only when no lean is asked
+        # for, or when the spin that lean drives has made it give way.
+        hold = max(0.0, 1.0 - abs(p1yd) / b.standstill_p1yd_free_m, spin)
+        v_s = (g.l_f_m / g.l_m) * e.v_ry_mps
+        lim_x = b.standstill_support_position_max_m
+        if abs(v_s) < b.standstill_support_integrate_below_mps:
+            # Conditional integration (anti-windup): a shove that sends the support off fast
+            # is not a lean to hold; integrating it dragged the robot back and made it swing.
+            self.support_x_m = max(-lim_x, min(lim_x, self.support_x_m + hold * v_s * dt_s))
+        # Held still, the body settles at P1y = -e: the lean the locomotion governor will meet.
+        if hold == 1.0:
+            self.governor.observe(-(g.omega_rps**2) * e.p1y_m, dt_s)
+        return hold * standstill.support_feedback(v_s, self.support_x_m, b.standstill_support_velocity_gain_per_s,
+                                                  b.standstill_support_position_gain_per_s2)
 
     # -- parts ----------------------------------------------------------------------------
     def _fallen_step(self, e: Estimate) -> Commands:
         """Fallen (ours, control/mode.py): drive torque 0, both wheels straight, limbs and neck at rest."""
         self.tau_fore_aft_nm = 0.0
         self.rear_steer_target_rad = 0.0
-        self.envelope.reset()
+        if self.governor is not None:
+            self.governor.reset()
         if self._joint_targets is not self._rest_targets:
             self.q_limb = {j: list(q) for j, q in self._rest_q_limb.items()}
             self.neck_cmd = {"neck_yaw": 0.0, "neck_pitch": 0.0}
@@ -585,6 +573,11 @@ class Controller:
         targets = {name: float(q) for j in LIMBS for name, q in zip(LIMB_JOINTS[j], self.q_limb[j])}
         targets.update(self.neck_cmd)
         self._joint_targets = targets
+
+    @property
+    def protection_status(self) -> GovernorStatus:
+        """What the protection layer did this tick (nothing, for the paper's controller)."""
+        return self.governor.status if self.governor is not None else self._status
 
     @property
     def t(self) -> dict:

@@ -24,7 +24,7 @@ import math
 import numpy as np
 
 from control.config import ControlConfig
-from control.envelope import closed_loop
+from control.closed_loop import closed_loop
 
 TUNABLE = ("locomotion_poles", "k_dob", "k_vef", "standstill_pole", "envelope_margin")
 CHECK_SPEEDS_MPS = tuple(np.linspace(0.0, 2.2, 23))  # the locomotion law's speed range, 0.1 m/s apart
@@ -46,7 +46,7 @@ class Gains:
     @classmethod
     def from_config(cls, c: ControlConfig) -> "Gains":
         b = c.balance
-        return cls((b.lambda1, b.lambda2), b.k_dob_per_s, b.k_vef_per_s, b.standstill_dcm_pole, c.envelope.roll_budget_fraction)
+        return cls((b.lambda1, b.lambda2), b.k_dob_per_s, b.k_vef_per_s, b.standstill_dcm_pole, c.governor.roll_limit_fraction)
 
     def replace(self, **changes) -> "Gains":
         unknown = set(changes) - set(TUNABLE)

@@ -74,7 +74,7 @@ def standstill_drive_torque(u_mps2: float, delta_r_rad: float, torque_per_accel:
 def p1yd_feedforward(p1yd_m: float, omega_rps: float) -> float:
     """u_ff = omega^2 P1yd, m/s^2: the support acceleration that holds the mass at P1yd.
 
-    Our addition to Eq. (u_DCM) (config.BalanceConfig.p1yd_feedforward): in
+    Our addition to Eq. (u_DCM) (the protected controller): in
     Eq. (state_eq), P1y = P1yd is an equilibrium only if u = omega^2 P1yd.
     """
     return omega_rps**2 * p1yd_m

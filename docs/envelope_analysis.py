@@ -14,7 +14,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
 from control.config import ControlConfig  # noqa: E402
-from control.envelope import closed_loop, steady_gains, steady_state  # noqa: E402
+from control.closed_loop import closed_loop, steady_gains, steady_state  # noqa: E402
 from twin.twin import nominal_geometry  # noqa: E402
 
 OUT = Path(__file__).resolve().parent / "envelope_gains.png"

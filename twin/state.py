@@ -20,7 +20,7 @@ def build_state(tw) -> dict:
     truth = tw.truth()
     joints = truth["joints"]
     omega_r = truth["omega_r_rps"]
-    env = tw.controller.envelope.status
+    env = tw.controller.protection_status
     return {
         "schema": STATE_SCHEMA_VERSION,
         "t": truth["t"],
@@ -57,6 +57,8 @@ def build_state(tw) -> dict:
             "limited": list(env.limited),
             "predicted_roll_rad": env.predicted_roll_rad,
             "predicted_yaw_rate_rps": env.predicted_yaw_rate_rps,
+            "speed_limit_mps": env.speed_limit_mps,
+            "admissible": env.admissible,
         },
         "gains": tw.controller.gain_schedule.current.as_dict(),
         "law": tw.control_config.locomotion_law,

@@ -55,7 +55,13 @@ def _check(name: str, value, lo: float, hi: float) -> float:
 def nominal_geometry(rider: bool, rider_mass_kg: float):
     """What the controller believes: the nominal robot (flat, design CoG) with the rider it was told of."""
     model = load_model(rider=rider, rider_mass_kg=rider_mass_kg)
-    return robot_geometry(model, table1(model))
+    geometry = robot_geometry(model, table1(model))
+    if not rider:
+        return geometry
+    # The governor's disturbance set: the full lean of the heaviest rider admitted, whoever is told of.
+    heaviest = load_model(rider=True, rider_mass_kg=RIDER_MASS_RANGE_KG[1])
+    lean_set = robot_geometry(heaviest, table1(heaviest)).full_lean_d_mps2
+    return dataclasses.replace(geometry, lean_set_d_mps2=lean_set)
 
 
 PLANTS = ("inprocess", "process")  # the MuJoCo plant in this process, or in its own behind Zenoh
