@@ -201,6 +201,9 @@ class GovernorConfig:
     rear_steer_limit_rad: float = 0.6
     # Share of the steering law's rate limit the prediction may use; the rest follows omega_r_dot's term.
     rear_steer_rate_share: float = 0.6
+    # The disturbance set: any lean of the heaviest rider admitted within this share of the lean's
+    # range, in any time course (1.0: a full lean thrown to the other side at any instant).
+    lean_set_share: float = 1.0
     horizon_s: float = 4.0  # past the slowest closed-loop pole's settling (-omega: e^-12 by 4 s)
     sample_s: float = 0.05  # prediction spacing after the first 0.2 s (which is sampled every 0.01 s)
     steer_servo_s: float = 0.03  # the front steering servo's time constant in the model

@@ -127,7 +127,8 @@ class Controller:
         # The protection layer (control/governor.py): the protected controller only.
         self.governor = Governor(
             geometry.omega_rps, geometry.l_m, geometry.l_f_m, geometry.l_eq_m,
-            (config.balance.lambda1, config.balance.lambda2), geometry.lean_set_d_mps2, geometry.outrigger_rad,
+            (config.balance.lambda1, config.balance.lambda2), config.governor.lean_set_share * geometry.lean_set_d_mps2,
+            geometry.outrigger_rad,
             config.drive.front_steer_max_rad, self.v_limit_mps, config.balance.steer_rate_max_rps, config.governor,
         ) if self.protected else None
         self._status = GovernorStatus(geometry.outrigger_rad, config.drive.front_steer_max_rad)

@@ -299,6 +299,8 @@ class Governor:
                 limited.append(name)
         self.v_applied = v
         v_limit = self._speed_limit(i, v_ox_mps, x0, v, dc, admissible)
+        if "steer" in limited:  # the steer before the speed: slow down to where the asked steer fits
+            v_limit = min(v_limit, self._speed_for_steer(x0, v, wanted[0], dc))
         if v_limit < self.speeds_mps[-1] - 1e-9 and v_ox_mps > v_limit - self.cfg.v_step_mps:
             limited.append("speed")
         ss = self.ss_ref[i] @ v + self.ss_dist[i] * dc  # steady [phi_b, tan delta_r] at this speed
@@ -325,6 +327,25 @@ class Governor:
             if e < best - 1e-9:
                 best, best_v = e, cand
         return best_v
+
+    def _speed_for_steer(self, x0: np.ndarray, v: np.ndarray, delta_f_rad: float, dc: float) -> float:
+        """The grid speed at which the asked steer turns tightest inside the set (the other references as
+        applied, from x0): the steer the set admits there, and the steady yaw rate it gives."""
+        base = self.free @ x0 + self.ref @ v + self.dist * dc  # (speeds, rows)
+        move = delta_f_rad - v[0]
+        slope = self.ref[:, :, 0] * move
+        room = self.room
+        with np.errstate(divide="ignore", invalid="ignore"):
+            up = np.where(slope > 1e-12, (room - base) / slope, np.inf)
+            down = np.where(slope < -1e-12, (-room - base) / slope, np.inf)
+        kappa = np.clip(np.minimum(up.min(axis=1), down.min(axis=1)), 0.0, 1.0)
+        kappa[np.max(np.abs(base) - room, axis=1) > 0.0] = 0.0  # outside the set there: no steer
+        steer = v[0] + kappa * move
+        applied = v[None, :].repeat(len(self.speeds_mps), axis=0)
+        applied[:, 0] = steer
+        tan_r = np.einsum("kj,kj->k", self.ss_ref[:, 1], applied) + self.ss_dist[:, 1] * dc
+        yaw = self.speeds_mps * (steer - tan_r) / self.l
+        return float(self.speeds_mps[int(np.argmax(np.abs(yaw)))])
 
     def _admissible_at(self, k: int, x0: np.ndarray, v: np.ndarray, dc: float) -> float:
         return excess(self.free[k] @ x0 + self.ref[k] @ v + self.dist[k] * dc, self.room[k])

@@ -23,6 +23,8 @@ def main(argv: list[str] | None = None) -> int:
                    help="process: the MuJoCo plant in its own process, behind the robot-level Zenoh messages")
     p.add_argument("--law", default="paper", choices=["paper", "front_rear"],
                    help="locomotion balance: the paper's rear-steer law, or both steered wheels (ours, control/front_rear.py)")
+    p.add_argument("--controller", default="protected", choices=["protected", "paper"],
+                   help="protected: the paper's laws with the governor (control/governor.py); paper: the paper's laws as published")
     p.add_argument("--watchdog-s", type=float, default=0.5, help="the twin's dead-man watchdog, wall seconds (also at --speed > 1)")
     p.add_argument("--token", default=None, help="required when --host is not loopback; prefer $KORAIDON_TOKEN (a command line is visible to every local user)")
     p.add_argument("--no-viewer", action="store_true", help="do not start the 3D view")

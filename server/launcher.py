@@ -180,6 +180,8 @@ def build_children(args) -> list[Child]:
         twin += ["--plant", args.plant]
     if getattr(args, "law", "paper") != "paper":
         twin += ["--law", args.law]
+    if getattr(args, "controller", "protected") != "protected":
+        twin += ["--controller", args.controller]
     api = [py, "-m", "server.api", "--host", args.host, "--port", str(args.port), "--endpoint", args.endpoint, "--prefix", args.prefix]
     if getattr(args, "foxglove", None) is not None:
         api += ["--foxglove", str(args.foxglove)]

@@ -25,13 +25,16 @@ def main(argv: list[str] | None = None) -> int:
                    help="the MuJoCo plant in this process, or in its own behind koraidon/robot/* (twin/plant.py)")
     p.add_argument("--law", default="paper", choices=["paper", "front_rear"],
                    help="locomotion balance: the paper's rear-steer law, or both steered wheels (control/front_rear.py)")
+    p.add_argument("--controller", default="protected", choices=["protected", "paper"],
+                   help="protected: the paper's laws with the governor (control/governor.py); paper: the paper's laws as published")
     args = p.parse_args(argv)
     logging.basicConfig(level=logging.INFO, format="twin: %(message)s")
     from twin.service import TwinService
 
     try:
         service = TwinService(args.endpoint, args.prefix, args.speed, args.rate, not args.riderless, args.terrain, args.seed, not args.no_vef,
-                              watchdog_s=args.watchdog_s, plant=args.plant, law=args.law)
+                              watchdog_s=args.watchdog_s, plant=args.plant, law=args.law,
+                              controller=args.controller)
     except ValueError as exc:
         print(f"twin: {exc}", file=sys.stderr)
         return 2

@@ -17,11 +17,11 @@ from typing import Literal
 
 from pydantic import BaseModel, ConfigDict, Field
 
-from control.config import LIMBS, LOCOMOTION_LAWS
+from control.config import CONTROLLERS, LIMBS, LOCOMOTION_LAWS
 from control.mode import MODES
 from twin.commands import EmptyCommand, PushCommand, RemoteCommand, ResetCommand, RiderCommand, SupportCommand
 
-STATE_SCHEMA_VERSION = 8  # 2: envelope, fallen, mode 'fallen'; 3: v_ox_est_mps; 4: gains; 5: replay; 6: law; 7: roll_est_rad; 8: start_wait
+STATE_SCHEMA_VERSION = 9  # 2: envelope, fallen, mode 'fallen'; 3: v_ox_est_mps; 4: gains; 5: replay; 6: law; 7: roll_est_rad; 8: start_wait; 9: controller, governor's speed limit
 
 
 class _Part(BaseModel):
@@ -42,15 +42,18 @@ class Neck(_Part):
 
 
 class EnvelopeStatus(_Part):
-    roll_budget_rad: float = Field(description="the governor's bound on the predicted steady roll")
-    steer_limit_rad: float = Field(description="|delta_f| allowed now in the rider's direction")
+    """What the protection layer (control/governor.py) did this tick; nothing with the paper's controller."""
+
+    roll_budget_rad: float = Field(description="the governor's bound on the model's roll (the outrigger angle less the mismatch margin)")
+    steer_limit_rad: float = Field(description="|delta_f| applied toward the rider's side when the steer is limited")
     limiting: bool
     limited: list[Literal["steer", "lean", "p1yd", "speed", "rear_steer"]] = Field(
-        description="what the envelope limits this tick: the rider's steer, the lean response (VEF), the remote's "
-                    "P1yd, the speed (a held disturbance), or rear_steer: the rear steer is at its clamp and the "
-                    "drive balances (at a crawl) or brakes (faster) in its place")
-    predicted_roll_rad: float
+        description="what the governor limits this tick: the rider's steer, the lean response (VEF), the remote's "
+                    "P1yd, the speed, or rear_steer: the rear steer is at its clamp and the drive balances in its place")
+    predicted_roll_rad: float = Field(description="the steady roll of the references applied")
     predicted_yaw_rate_rps: float
+    speed_limit_mps: float = Field(description="the speed the drive may reach now")
+    admissible: bool = Field(description="the state and references inside the governor's admissible set")
 
 
 class GainsState(_Part):
@@ -135,7 +138,9 @@ class State(_Part):
     wall_time: float | None = None
     replay: bool | None = Field(None, description="true when twin-replay publishes a recording")
     law: Literal[LOCOMOTION_LAWS] = Field(  # type: ignore[valid-type]
-        description="the locomotion law: 'paper' (Eq. (u_run), VEF, envelope) or 'front_rear' (control/front_rear.py)")
+        description="the locomotion law: 'paper' (Eq. (u_run) with the VEF) or 'front_rear' (control/front_rear.py)")
+    controller: Literal[CONTROLLERS] = Field(  # type: ignore[valid-type]
+        description="'protected' (the paper's laws with the governor, control/governor.py) or 'paper' (as published)")
 
 
 def state_schema() -> dict:

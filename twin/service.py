@@ -37,7 +37,7 @@ from control.watchdog import DeadMan
 from twin.limits import COMMAND_MAX_BYTES, WATCHDOG_S
 from twin.ratelimit import TokenBucket
 from twin.model_export import export_model
-from control.config import LOCOMOTION_LAWS, ControlConfig
+from control.config import CONTROLLERS, LOCOMOTION_LAWS, ControlConfig
 from twin.plant import PlantGone
 from twin.twin import PLANTS, Twin
 
@@ -77,6 +77,7 @@ class TwinService:
         watchdog_s: float = WATCHDOG_S,
         plant: str = "inprocess",
         law: str = "paper",
+        controller: str = "protected",
     ) -> None:
         if not (WATCHDOG_RANGE_S[0] <= watchdog_s <= WATCHDOG_RANGE_S[1]):
             raise ValueError(f"watchdog_s must be in {list(WATCHDOG_RANGE_S)}")
@@ -95,6 +96,11 @@ class TwinService:
         if law not in LOCOMOTION_LAWS:
             raise ValueError(f"law must be one of {list(LOCOMOTION_LAWS)}")
         self.law = law
+        if controller not in CONTROLLERS:
+            raise ValueError(f"controller must be one of {list(CONTROLLERS)}")
+        if law == "front_rear" and controller != "protected":
+            raise ValueError("law 'front_rear' runs with the protected controller only")
+        self.controller = controller
         self.paused = False
         # Bounded: per key (channel) only the latest command since the last tick is kept, so a
         # flood costs a dict store per message, never a backlog (issue 14, floods).
@@ -124,12 +130,13 @@ class TwinService:
         if old is not None:
             old.close()  # a plant process goes with its twin
         self.twin = Twin(rider=rider, vef=self.vef, terrain=self.terrain, seed=self.seed, plant=self.plant,
-                         control=ControlConfig(locomotion_law=self.law),
+                         control=ControlConfig(locomotion_law=self.law, controller=self.controller),
                          plant_session=self.session if self.plant == "process" else None, plant_endpoint=self.endpoint,
                          plant_prefix=self.topics.prefix)
         # The input trace of this plant (twin/campaign/trace.py): every command the twin applied,
         # at the tick it applied it, so that any run (and any recording) can be re-simulated.
-        self.trace = InputTrace(Plant(rider=rider, terrain=self.terrain, seed=self.seed, vef=self.vef, law=self.law), 0.0,
+        self.trace = InputTrace(Plant(rider=rider, terrain=self.terrain, seed=self.seed, vef=self.vef, law=self.law,
+                                      controller=self.controller), 0.0,
                                 meta={"source": "service"})
         self.tick = 0
         self._last_traced: dict = {}

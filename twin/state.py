@@ -62,6 +62,7 @@ def build_state(tw) -> dict:
         },
         "gains": tw.controller.gain_schedule.current.as_dict(),
         "law": tw.control_config.locomotion_law,
+        "controller": tw.control_config.controller,
         "fallen": t["mode"] == "fallen",
         "outrigger_contact": truth["outrigger_contact"],
         "outrigger_events": truth["outrigger_events"],

@@ -19,7 +19,7 @@ import functools
 
 import mujoco
 
-from control.config import ControlConfig
+from control.config import CONTROLLERS, ControlConfig
 from control.controller import Controller, RemoteCommand
 from twin.geometry import robot_geometry
 from twin.model.loader import DEFAULT_RIDER_MASS_KG, RIDER_MASS_RANGE_KG, load_model
@@ -92,6 +92,8 @@ class Twin:
             None: MuJoCo's own only (ideal motors).
         sensors: noise / bias / latency of the sensor layer.
         control: controller configuration (its vef flag is overridden by `vef`).
+        controller: "protected" (the paper's laws with the governor, control/governor.py) or "paper"
+            (the paper's laws as published); overrides control.controller when given.
         plant: "inprocess" (MuJoCo here, the default) or "process": the plant in its own process,
             reached only through the robot-level Zenoh messages (twin/plant.py); plant_session and
             plant_endpoint share a running Zenoh router (the service's), else a private one is opened.
@@ -111,6 +113,7 @@ class Twin:
         actuator_limits: ActuatorLimits | None = ActuatorLimits(),
         sensors: SensorConfig | None = None,
         control: ControlConfig | None = None,
+        controller: str | None = None,
         plant: str = "inprocess",
         plant_session=None,
         plant_endpoint: str | None = None,
@@ -141,6 +144,10 @@ class Twin:
         self.physics_dt_s = float(self.backend.model.opt.timestep)
         self.geometry = nominal_geometry(self.rider_present, believed)
         self.control_config = (control or ControlConfig()).replace(vef_enabled=bool(vef))
+        if controller is not None:
+            if controller not in CONTROLLERS:
+                raise ValueError(f"controller must be one of {list(CONTROLLERS)}, got {controller!r}")
+            self.control_config = self.control_config.replace(controller=controller)
         # Balance control at balance_rate_hz (500 Hz default), physics at 1 kHz.
         self.control_decimation = max(1, int(round(1.0 / (self.control_config.balance_rate_hz * self.physics_dt_s))))
         self.control_dt_s = self.control_decimation * self.physics_dt_s

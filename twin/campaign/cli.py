@@ -43,6 +43,8 @@ def main(argv=None) -> int:
     run.add_argument("--quiet", action="store_true", help="no progress bar")
     run.add_argument("--law", default="paper", choices=["paper", "front_rear"],
                      help="the locomotion law: the paper's (default) or both steered wheels (control/front_rear.py)")
+    run.add_argument("--controller", default="protected", choices=["protected", "paper"],
+                     help="protected: the paper's laws with the governor (control/governor.py); paper: as published")
     run.add_argument("--actuator-limits", action=argparse.BooleanOptionalAction, default=True,
                      help="motor limits in the plant (twin/actuators.py; default on; --no-actuator-limits: ideal motors)")
     rep = sub.add_parser("replay", help="re-simulate an input trace exactly and print its final state")
@@ -55,7 +57,7 @@ def main(argv=None) -> int:
         try:
             summary = run_campaign(args.profiles, rides=args.rides, seconds=args.seconds, workers=args.workers,
                                    out=args.out, seed=args.seed, vary=not args.no_vary, ray_address=args.ray,
-                                   progress=not args.quiet, law=args.law,
+                                   progress=not args.quiet, law=args.law, controller=args.controller,
                                    actuator_limits=args.actuator_limits)
         except (ValueError, RuntimeError) as e:
             print(f"twin-campaign: {e}", file=sys.stderr)

@@ -9,6 +9,7 @@ throttle, steer, enabled}). Same seed, same person.
 
 from __future__ import annotations
 
+import math
 
 import numpy as np
 
@@ -194,7 +195,45 @@ class Riderless(Profile):
                           "steer": round(self.steer, 6), "enabled": True}
 
 
-PROFILES = {p.name: p for p in (Cautious, Newcomer, Aggressive, StopAndGo, Riderless)}
+class CalmThenWild(Profile):
+    """Calm (as Cautious) for 20-40 s, then full inputs (as Aggressive) for the rest of the ride."""
+
+    name = "calm_then_wild"
+
+    def __init__(self, seed: int) -> None:
+        super().__init__(seed)
+        self.calm, self.wild = Cautious(seed), Aggressive(seed + 1)
+        self.calm_s = float(self.rng.uniform(20.0, 40.0))
+
+    def __call__(self, state: dict) -> tuple[str, dict]:
+        self.t += TICK_S
+        return (self.calm if self.t < self.calm_s else self.wild)(state)
+
+
+class Rocking(Profile):
+    """Holds a speed in 0.5-2 m/s and rocks the lean as a sine (0.1-0.3 rad, 1-6 s period), some steer."""
+
+    name = "rocking"
+
+    def __init__(self, seed: int) -> None:
+        super().__init__(seed)
+        self.v_target = self.amplitude = self.steer = 0.0
+        self.period_s = 3.0
+
+    def decide(self, state: dict) -> float:
+        r = self.rng
+        self.v_target = float(r.uniform(0.5, 2.0))
+        self.amplitude = float(r.uniform(0.1, LEAN_MAX_RAD))
+        self.period_s = float(r.uniform(1.0, 6.0))
+        self.steer = float(r.uniform(-0.5, 0.5)) if r.random() < 0.3 else 0.0
+        return float(r.uniform(8.0, 20.0))
+
+    def command(self, state: dict) -> tuple[str, dict]:
+        lean = self.amplitude * math.sin(2.0 * math.pi * self.t / self.period_s)
+        return self.rider_cmd(lean, speed_holder_throttle(self.v_target, state["v_ox_mps"], 0.4), self.steer)
+
+
+PROFILES = {p.name: p for p in (Cautious, Newcomer, Aggressive, StopAndGo, Riderless, CalmThenWild, Rocking)}
 
 
 def make_profile(name: str, seed: int) -> Profile:

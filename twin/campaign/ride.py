@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import dataclasses
+import math
 
 import numpy as np
 
@@ -13,11 +14,15 @@ from twin.campaign.trace import TICK_S, InputTrace, Plant, apply
 from twin.sensors import SensorConfig
 
 FALL_ROLL_RAD = ModeConfig().fallen_roll_rad  # a ride that rolls this far (truth) has fallen
+CROSS_SLOPE_SHARE = 0.25  # of the varied rides, on a cross slope ...
+CROSS_SLOPE_MAX_RAD = math.radians(2.0)  # ... of up to this either way
 
 
-def vary_plant(profile_name: str, rider: bool, seed: int, law: str = "paper", actuator_limits: bool = True) -> Plant:
+def vary_plant(profile_name: str, rider: bool, seed: int, law: str = "paper", actuator_limits: bool = True,
+               controller: str = "protected") -> Plant:
     """The plant variations the controller is not told about (issue 15): rider mass 45-110 kg,
-    CoG height +-5 cm, IMU bias, sensor noise x1 to x2."""
+    CoG height +-5 cm, IMU bias, sensor noise x1 to x2; a quarter of the rides on a cross slope of
+    up to +-2 deg (twin/terrain.py)."""
     r = np.random.default_rng([seed, 7])
     base = SensorConfig()
     noise = float(r.uniform(1.0, 2.0))
@@ -31,11 +36,16 @@ def vary_plant(profile_name: str, rider: bool, seed: int, law: str = "paper", ac
         imu_roll_bias_rad=float(r.uniform(-0.003, 0.003)),
         gyro_bias_rps=float(r.uniform(-0.003, 0.003)),
     )
+    mass = round(float(r.uniform(45.0, 110.0)), 3) if rider else 70.0
+    cog = round(float(r.uniform(-0.05, 0.05)), 4)
+    slope = r.random() < CROSS_SLOPE_SHARE
+    angle = round(float(r.uniform(-CROSS_SLOPE_MAX_RAD, CROSS_SLOPE_MAX_RAD)), 5)
     return Plant(
-        rider=rider, seed=int(seed), terrain="flat",
-        rider_mass_kg=round(float(r.uniform(45.0, 110.0)), 3) if rider else 70.0,
-        cog_height_offset_m=round(float(r.uniform(-0.05, 0.05)), 4),
-        sensors=dataclasses.asdict(sensors), law=law, actuator_limits=actuator_limits,
+        rider=rider, seed=int(seed), terrain="cross_slope" if slope else "flat",
+        terrain_angle_rad=angle if slope else None,
+        rider_mass_kg=mass,
+        cog_height_offset_m=cog,
+        sensors=dataclasses.asdict(sensors), law=law, actuator_limits=actuator_limits, controller=controller,
     )
 
 
@@ -45,7 +55,8 @@ def ride_seed(profile_name: str, index: int, base_seed: int = 0) -> int:
 
 
 def run_ride(profile_name: str, seed: int, seconds: float, vary: bool = True, keep_trace: str = "fail",
-             law: str = "paper", actuator_limits: bool = True, control: ControlConfig | None = None) -> dict:
+             law: str = "paper", actuator_limits: bool = True, control: ControlConfig | None = None,
+             controller: str = "protected") -> dict:
     """Ride for `seconds` (or until the robot falls). Returns the ride's record (JSON types).
 
     keep_trace: "fail" (only a failing ride carries its trace), "always" or "never".
@@ -53,8 +64,8 @@ def run_ride(profile_name: str, seed: int, seconds: float, vary: bool = True, ke
     replay of such a ride rides the default controller).
     """
     profile = make_profile(profile_name, seed)
-    plant = (vary_plant(profile_name, profile.rider, seed, law, actuator_limits) if vary
-             else Plant(rider=profile.rider, seed=int(seed), law=law, actuator_limits=actuator_limits))
+    plant = (vary_plant(profile_name, profile.rider, seed, law, actuator_limits, controller) if vary
+             else Plant(rider=profile.rider, seed=int(seed), law=law, actuator_limits=actuator_limits, controller=controller))
     tw = plant.build(control)
     state = tw.reset()
     trace = InputTrace(plant, seconds, meta={"profile": profile_name})
@@ -90,8 +101,9 @@ def run_ride(profile_name: str, seed: int, seconds: float, vary: bool = True, ke
         "capsized": capsized, "fallen_t": fallen_t, "outrigger_events": contacts,
         "contact_free": contacts == 0, "first_contact_t": first_contact_t,
         "peak_roll_rad": round(peak_roll, 6), "modes": sorted(modes),
-        "plant": {"rider": plant.rider, "law": plant.law, "actuator_limits": plant.actuator_limits, "rider_mass_kg": plant.rider_mass_kg,
+        "plant": {"rider": plant.rider, "law": plant.law, "controller": plant.controller, "actuator_limits": plant.actuator_limits, "rider_mass_kg": plant.rider_mass_kg,
                   "cog_height_offset_m": plant.cog_height_offset_m,
+                  "terrain": plant.terrain, "terrain_angle_rad": plant.terrain_angle_rad,
                   "imu_roll_bias_rad": plant.sensors["imu_roll_bias_rad"],
                   "gyro_bias_rps": plant.sensors["gyro_bias_rps"],
                   "noise_scale": round(plant.sensors["gyro_noise_rps"] / SensorConfig().gyro_noise_rps, 4)},

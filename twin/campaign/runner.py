@@ -10,6 +10,7 @@ on a running Ray cluster (`ray_address="auto"` or an address; the optional `clus
 from __future__ import annotations
 
 import json
+import math
 import multiprocessing
 import os
 import sys
@@ -18,7 +19,7 @@ from pathlib import Path
 
 import numpy as np
 
-from control.config import LOCOMOTION_LAWS
+from control.config import CONTROLLERS, LOCOMOTION_LAWS
 from twin.campaign.profiles import PROFILES
 from twin.campaign.ride import ride_seed, run_ride
 
@@ -26,8 +27,8 @@ FAILING_DIR = "failing"
 
 
 def _ride_job(job: tuple) -> dict:
-    profile, index, seed, seconds, vary, law, limits = job
-    rec = run_ride(profile, seed, seconds, vary=vary, law=law, actuator_limits=limits)
+    profile, index, seed, seconds, vary, law, limits, controller = job
+    rec = run_ride(profile, seed, seconds, vary=vary, law=law, actuator_limits=limits, controller=controller)
     rec["index"] = index
     return rec
 
@@ -86,6 +87,16 @@ def _run_ray(jobs: list, address: str, progress: bool):
             ray.shutdown()
 
 
+def wilson_interval(successes: int, n: int, z: float = 1.959964) -> list[float]:
+    """The Wilson score interval of a rate (95 % by default), as [low, high]."""
+    if n <= 0:
+        return [0.0, 1.0]
+    p = successes / n
+    centre = (p + z * z / (2 * n)) / (1 + z * z / n)
+    half = z * math.sqrt(p * (1 - p) / n + z * z / (4 * n * n)) / (1 + z * z / n)
+    return [round(max(0.0, centre - half), 4), round(min(1.0, centre + half), 4)]
+
+
 def summarize(records: list, profiles: list) -> dict:
     out = {"profiles": {}}
     for name in profiles:
@@ -96,6 +107,8 @@ def summarize(records: list, profiles: list) -> dict:
             "capsized": int(sum(r["capsized"] for r in rs)),
             "contact_free": int(sum(r["contact_free"] for r in rs)),
             "contact_free_fraction": (sum(r["contact_free"] for r in rs) / len(rs)) if rs else 0.0,
+            "contact_free_wilson95": wilson_interval(int(sum(r["contact_free"] for r in rs)), len(rs)),
+            "capsize_free_wilson95": wilson_interval(int(sum(not r["capsized"] for r in rs)), len(rs)),
             "peak_roll_p50_rad": float(np.median(peaks)),
             "peak_roll_max_rad": float(peaks.max()),
         }
@@ -105,6 +118,7 @@ def summarize(records: list, profiles: list) -> dict:
 def run_campaign(profiles, rides: int = 200, seconds: float = 60.0, workers: int | None = None,
                  out: str | os.PathLike = "campaign", seed: int = 0, vary: bool = True,
                  ray_address: str | None = None, progress: bool = True, report: bool = True, law: str = "paper",
+                 controller: str = "protected",
                  actuator_limits: bool = True) -> dict:
     """Run `rides` rides of `seconds` per profile; write summary.json, rides.jsonl, report.png, failing/.
 
@@ -115,6 +129,10 @@ def run_campaign(profiles, rides: int = 200, seconds: float = 60.0, workers: int
     profiles = list(profiles)
     if law not in LOCOMOTION_LAWS:
         raise ValueError(f"unknown law {law!r}; one of {list(LOCOMOTION_LAWS)}")
+    if controller not in CONTROLLERS:
+        raise ValueError(f"unknown controller {controller!r}; one of {list(CONTROLLERS)}")
+    if law == "front_rear" and controller != "protected":
+        raise ValueError("law 'front_rear' runs with the protected controller only")
     for p in profiles:
         if p not in PROFILES:
             raise ValueError(f"unknown profile {p!r}; one of {sorted(PROFILES)}")
@@ -129,7 +147,7 @@ def run_campaign(profiles, rides: int = 200, seconds: float = 60.0, workers: int
         raise ValueError(f"workers must be >= 1, got {workers}")
     out = Path(out)
     (out / FAILING_DIR).mkdir(parents=True, exist_ok=True)
-    jobs = [(p, i, ride_seed(p, i, seed), float(seconds), vary, law, bool(actuator_limits)) for p in profiles for i in range(rides)]
+    jobs = [(p, i, ride_seed(p, i, seed), float(seconds), vary, law, bool(actuator_limits), controller) for p in profiles for i in range(rides)]
     t0 = time.monotonic()
     gen = _run_ray(jobs, ray_address, progress) if ray_address else _run_local(jobs, workers, progress)
     records = []
@@ -146,7 +164,7 @@ def run_campaign(profiles, rides: int = 200, seconds: float = 60.0, workers: int
     summary = summarize(records, profiles)
     sim_s = sum(r["seconds"] for r in records)
     summary.update({
-        "rides_per_profile": rides, "seconds_per_ride": seconds, "law": law, "actuator_limits": bool(actuator_limits), "campaign_seed": seed, "plant_variations": vary,
+        "rides_per_profile": rides, "seconds_per_ride": seconds, "law": law, "controller": controller, "actuator_limits": bool(actuator_limits), "campaign_seed": seed, "plant_variations": vary,
         "workers": 0 if ray_address else workers, "ray": ray_address, "wall_s": round(wall, 2),
         "simulated_s": round(sim_s, 2), "sim_s_per_wall_s": round(sim_s / wall, 2) if wall > 0 else None,
     })

@@ -38,21 +38,24 @@ class Plant:
 
     rider: bool = True
     terrain: str = "flat"
+    terrain_angle_rad: float | None = None  # the terrain's tilt (twin/terrain.py default when None)
     seed: int = 0
     rider_mass_kg: float = 70.0
     cog_height_offset_m: float = 0.0
     sensors: dict = dataclasses.field(default_factory=lambda: dataclasses.asdict(SensorConfig()))
     vef: bool = True
     law: str = "paper"  # the controller's locomotion law (control/config.py LOCOMOTION_LAWS)
+    controller: str = "protected"  # the named controller (control/config.py CONTROLLERS)
     actuator_limits: bool = True  # the motor limits of twin/actuators.py (defaults) in the plant
 
     def build(self, control: ControlConfig | None = None) -> Twin:
         """The twin of this plant. `control`: another controller configuration (an ablation; a
         trace does not record it, so replay() always builds the default)."""
         control = ControlConfig() if control is None else control
-        return Twin(rider=self.rider, vef=self.vef, terrain=self.terrain, seed=self.seed,
+        return Twin(rider=self.rider, vef=self.vef, terrain=self.terrain, terrain_angle_rad=self.terrain_angle_rad, seed=self.seed,
                     rider_mass_kg=self.rider_mass_kg, cog_height_offset_m=self.cog_height_offset_m,
-                    sensors=SensorConfig(**self.sensors), control=dataclasses.replace(control, locomotion_law=self.law),
+                    sensors=SensorConfig(**self.sensors),
+                    control=dataclasses.replace(control, locomotion_law=self.law, controller=self.controller),
                     actuator_limits=ActuatorLimits() if self.actuator_limits else None)
 
 

@@ -24,16 +24,18 @@ from twin.twin import Twin
 CANT_RAD = 0.035
 CANT_SPEED_MPS = 1.5
 CANT_WINDOW_S = 20.0
-CONTROLLERS = {  # label: (vef, locomotion law)
-    "base model + VEF (paper)": (True, "paper"),
-    "base model, no VEF": (False, "paper"),
-    "front_rear (ours)": (True, "front_rear"),
+# The cant compares the paper's own claim (the VEF and the paper's law as published, with and
+# without the VEF) and our front_rear law; it runs these whichever controller is asked for.
+CONTROLLERS = {  # label: (vef, locomotion law, controller)
+    "base model + VEF (paper)": (True, "paper", "paper"),
+    "base model, no VEF": (False, "paper", "paper"),
+    "front_rear (ours)": (True, "front_rear", "protected"),
 }
 
 
-def _cant_run(vef: bool, law: str, terrain: str, angle: float, seed: int) -> dict:
+def _cant_run(vef: bool, law: str, controller: str, terrain: str, angle: float, seed: int) -> dict:
     tw = Twin(rider=True, vef=vef, seed=seed, terrain=terrain, terrain_angle_rad=angle,
-              control=ControlConfig(locomotion_law=law))
+              control=ControlConfig(locomotion_law=law, controller=controller))
     rec = Recorder(tw)
     rider = SpeedRider(tw)
     rec.run(4.0, rider)  # stand on the road first: the keyframe is upright to the road, not to gravity
@@ -63,12 +65,12 @@ def _cant_run(vef: bool, law: str, terrain: str, angle: float, seed: int) -> dic
     }
 
 
-def cant(seed: int = 0) -> ScenarioResult:
+def cant(seed: int = 0, controller: str = "protected") -> ScenarioResult:
     """Straight at 1.5 m/s, 20 s, on a 2 deg cant and on the flat, for three controllers."""
     runs, metrics = {}, {}
-    for label, (vef, law) in CONTROLLERS.items():
+    for label, (vef, law, ctrl) in CONTROLLERS.items():
         for terrain, angle in (("cross_slope", CANT_RAD), ("flat", 0.0)):
-            r = _cant_run(vef, law, terrain, angle, seed)
+            r = _cant_run(vef, law, ctrl, terrain, angle, seed)
             runs[(label, terrain)] = r
             metrics[f"{label} | {terrain}"] = {k: v for k, v in r.items() if k not in ("series", "full_series")}
     paper, no_vef = metrics["base model + VEF (paper) | cross_slope"], metrics["base model, no VEF | cross_slope"]
@@ -82,11 +84,11 @@ def cant(seed: int = 0) -> ScenarioResult:
     return ScenarioResult("cant", metrics, checks, main, [], extra={"runs": runs})
 
 
-def slope(seed: int = 0, angle_rad: float = math.radians(3.0)) -> ScenarioResult:
+def slope(seed: int = 0, controller: str = "protected", angle_rad: float = math.radians(3.0)) -> ScenarioResult:
     """Start, ride at 1.0 m/s for 10 s and stop, 3 deg uphill and 3 deg downhill."""
     metrics, runs = {}, {}
     for name, a in (("uphill", angle_rad), ("downhill", -angle_rad)):
-        tw = Twin(rider=True, seed=seed, terrain="slope", terrain_angle_rad=a)
+        tw = Twin(rider=True, seed=seed, terrain="slope", terrain_angle_rad=a, controller=controller)
         rec = Recorder(tw)
         rider = SpeedRider(tw)
         rec.run(2.0, rider)

@@ -24,19 +24,26 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--out", type=Path, default=Path("scenario-output"), help="folder for the PNG plots")
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--no-plots", action="store_true")
+    parser.add_argument("--controller", default="protected", choices=["protected", "paper"],
+                        help="protected: the paper's laws with the governor (control/governor.py); paper: as published")
     args = parser.parse_args(argv)
     names = sorted(SCENARIOS) if args.name == "all" else [args.name]
     ok = True
     for name in names:
         t0 = time.perf_counter()
-        result = run_scenario(name, seed=args.seed)
+        result = run_scenario(name, seed=args.seed, controller=args.controller)
         wall = time.perf_counter() - t0
         line = result.summary()
+        line["controller"] = args.controller
         line["wall_s"] = round(wall, 3)
         line["sim_s"] = round(float(result.series["t"][-1]), 3)
         if not args.no_plots:
             line["plots"] = [str(p) for p in write_plots(result, args.out)]
         print(json.dumps(line, default=str), flush=True)
+        if name == "turns":
+            from twin.scenarios.turns import table
+
+            print(table(result), flush=True)
         ok = ok and result.passed
     return 0 if ok else 1
 

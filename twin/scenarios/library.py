@@ -13,7 +13,7 @@ import math
 
 import numpy as np
 
-from control.config import OUTRIGGER_LIMIT_RAD
+from control.config import CONTROLLERS, OUTRIGGER_LIMIT_RAD
 from twin.model.loader import CABLE_RAMP_X_M
 from twin.scenarios.recorder import Recorder, settle_time, window, wrap
 from twin.twin import Twin
@@ -73,9 +73,9 @@ def _result(name, rec, metrics, checks, **extra) -> ScenarioResult:
 
 
 # -- 1. standstill ----------------------------------------------------------------------------
-def standstill(seed: int = 0) -> ScenarioResult:
+def standstill(seed: int = 0, controller: str = "protected") -> ScenarioResult:
     """20 s at standstill with a rider, lateral pushes of 30 N s at three times."""
-    tw = Twin(rider=True, seed=seed)
+    tw = Twin(rider=True, seed=seed, controller=controller)
     rec = Recorder(tw)
     push_times = (4.0, 10.0, 16.0)
     signs = (1.0, -1.0, 1.0)
@@ -106,9 +106,9 @@ def standstill(seed: int = 0) -> ScenarioResult:
 
 
 # -- 2. lean ---------------------------------------------------------------------------------
-def lean(seed: int = 0) -> ScenarioResult:
+def lean(seed: int = 0, controller: str = "protected") -> ScenarioResult:
     """The rider leans +0.15 rad, then -0.15 rad, at standstill: the robot moves toward the lean."""
-    tw = Twin(rider=True, seed=seed)
+    tw = Twin(rider=True, seed=seed, controller=controller)
     rec = Recorder(tw)
     rider = SpeedRider(tw)
     rec.run(2.0, rider)
@@ -155,7 +155,7 @@ def _phase_relations(s: dict, mask: np.ndarray) -> dict:
     }
 
 
-def ride(seed: int = 0, rider_mass_kg: float | None = None, cog_height_offset_m: float = 0.0,
+def ride(seed: int = 0, controller: str = "protected", rider_mass_kg: float | None = None, cog_height_offset_m: float = 0.0,
          inertia_scale: float = 1.0) -> ScenarioResult:
     """The outdoor course: gallop at 2.0 m/s, trot at 1.0 m/s, a weight-shift turn, stop.
 
@@ -163,7 +163,7 @@ def ride(seed: int = 0, rider_mass_kg: float | None = None, cog_height_offset_m:
     believing the nominal 70 kg rider and CoG: issue 12's margins, twin/README.md).
     """
     variation = {} if rider_mass_kg is None else {"rider_mass_kg": rider_mass_kg}
-    tw = Twin(rider=True, seed=seed, cog_height_offset_m=cog_height_offset_m, inertia_scale=inertia_scale, **variation)
+    tw = Twin(rider=True, seed=seed, controller=controller, cog_height_offset_m=cog_height_offset_m, inertia_scale=inertia_scale, **variation)
     rec = Recorder(tw)
     rider = SpeedRider(tw)
     rec.run(2.0, rider)
@@ -234,9 +234,9 @@ def ride(seed: int = 0, rider_mass_kg: float | None = None, cog_height_offset_m:
 
 
 # -- 4. bump ---------------------------------------------------------------------------------
-def bump(seed: int = 0) -> ScenarioResult:
+def bump(seed: int = 0, controller: str = "protected") -> ScenarioResult:
     """Straight at 1.5 m/s over the cable ramp (0.04 m x 0.3 m): sway that settles."""
-    tw = Twin(rider=True, terrain="cable_ramp", seed=seed)
+    tw = Twin(rider=True, terrain="cable_ramp", seed=seed, controller=controller)
     rec = Recorder(tw)
     rider = SpeedRider(tw)
     rec.run(1.0, rider)
@@ -284,8 +284,8 @@ def bump(seed: int = 0) -> ScenarioResult:
 
 
 # -- 5. onset --------------------------------------------------------------------------------
-def _onset_run(vef: bool, seed: int, push: bool = False) -> tuple[Twin, Recorder, float]:
-    tw = Twin(rider=True, vef=vef, seed=seed)
+def _onset_run(vef: bool, seed: int, push: bool = False, controller: str = "protected") -> tuple[Twin, Recorder, float]:
+    tw = Twin(rider=True, vef=vef, seed=seed, controller=controller)
     rec = Recorder(tw)
     rider = SpeedRider(tw, gain_per_mps=3.0)
     rec.run(1.0, rider)
@@ -302,12 +302,12 @@ def _onset_run(vef: bool, seed: int, push: bool = False) -> tuple[Twin, Recorder
     return tw, rec, t0
 
 
-def onset(seed: int = 0) -> ScenarioResult:
+def onset(seed: int = 0, controller: str = "protected") -> ScenarioResult:
     """Locomotion onset with limbs and neck moving, with and without the VEF loop."""
     out = {}
     recs = {}
     for vef in (True, False):
-        tw, rec, t0 = _onset_run(vef, seed)
+        tw, rec, t0 = _onset_run(vef, seed, controller=controller)
         s = rec.series()
         w = window(s, t0, t0 + 5.0)
         loco = s["mode"] == "locomotion"
@@ -323,7 +323,7 @@ def onset(seed: int = 0) -> ScenarioResult:
         recs["vef" if vef else "no_vef"] = rec
     # The same onset with a 30 N s push 1.5 s in, in the first second of locomotion.
     for vef in (True, False):
-        tw, rec, t0 = _onset_run(vef, seed, push=True)
+        tw, rec, t0 = _onset_run(vef, seed, push=True, controller=controller)
         s = rec.series()
         w = window(s, t0, t0 + 5.0)
         out[("vef" if vef else "no_vef") + "_pushed"] = {
@@ -345,9 +345,9 @@ def onset(seed: int = 0) -> ScenarioResult:
 
 
 # -- 6. riderless ----------------------------------------------------------------------------
-def riderless(seed: int = 0) -> ScenarioResult:
+def riderless(seed: int = 0, controller: str = "protected") -> ScenarioResult:
     """No rider: the wireless controller moves P1yd by +-0.05 m, then drives at 1.0 m/s."""
-    tw = Twin(rider=False, seed=seed)
+    tw = Twin(rider=False, seed=seed, controller=controller)
     rec = Recorder(tw)
     tw.set_remote(enabled=True)
     rec.run(2.0)
@@ -404,12 +404,21 @@ SCENARIOS = {
     "bump": bump,
     "onset": onset,
     "riderless": riderless,
-    "cant": lambda seed=0: _inclined().cant(seed),
-    "slope": lambda seed=0: _inclined().slope(seed),
+    "cant": lambda seed=0, controller="protected": _inclined().cant(seed, controller),
+    "slope": lambda seed=0, controller="protected": _inclined().slope(seed, controller),
+    "turns": lambda seed=0, controller="protected": _turns().turns(seed, controller),
 }
 
 
-def run_scenario(name: str, seed: int = 0) -> ScenarioResult:
+def _turns():
+    from twin.scenarios import turns  # noqa: F401  (turns.py imports this module)
+
+    return turns
+
+
+def run_scenario(name: str, seed: int = 0, controller: str = "protected") -> ScenarioResult:
     if name not in SCENARIOS:
         raise ValueError(f"unknown scenario {name!r}; choose from {sorted(SCENARIOS)}")
-    return SCENARIOS[name](seed=seed)
+    if controller not in CONTROLLERS:
+        raise ValueError(f"unknown controller {controller!r}; choose from {list(CONTROLLERS)}")
+    return SCENARIOS[name](seed=seed, controller=controller)

@@ -142,6 +142,8 @@ def write_plots(result, out_dir: Path) -> list[Path]:
     out_dir.mkdir(parents=True, exist_ok=True)
     s, name = result.series, result.name
     paths = []
+    if name == "turns":
+        return []  # a table (twin-scenario prints it), no time series
     if name == "cant":
         from twin.scenarios.cant import cant_figure
 

@@ -346,6 +346,7 @@ function showState(s) {
 function renderStatus(s) {
   $("mode").textContent = s.replay ? `${s.mode} (replay)` : s.mode; $("gait").textContent = s.gait;
   $("mode").classList.toggle("alarm", s.mode === "fallen");
+  $("controller").textContent = s.law === "front_rear" ? `${s.controller} · front_rear` : s.controller;
   $("fallen-banner").hidden = s.mode !== "fallen";
   if (s.mode === "fallen") $("fallen-why").textContent = `It rolled past its outriggers (φb ${fmt(s.roll_rad, 2, "rad")}).`;
   const env = s.envelope;
