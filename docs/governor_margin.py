@@ -21,7 +21,7 @@ import numpy as np
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 from control.governor import running_model  # noqa: E402
-from twin.model.loader import RIDER_MASS_RANGE_KG  # noqa: E402
+from twin.model.loader import HEAVIEST_RIDER_KG  # noqa: E402
 from twin.twin import Twin, nominal_geometry  # noqa: E402
 
 SPEEDS_MPS = (0.4, 0.7, 1.0, 1.3)
@@ -31,7 +31,7 @@ LEAN_FULL_RAD = 0.3
 
 def ride(v_target: float, kind: str, seed: int = 0) -> dict:
     """One ride: settle at the speed, then three segments of steps; MuJoCo and the model side by side."""
-    heavy = RIDER_MASS_RANGE_KG[1]
+    heavy = HEAVIEST_RIDER_KG
     tw = Twin(seed=seed, rider_mass_kg=heavy)
     g = tw.geometry
     d_full = nominal_geometry(True, heavy).full_lean_d_mps2

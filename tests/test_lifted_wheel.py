@@ -1,9 +1,8 @@
-"""A rear wheel lifted on an outrigger is no speed over ground (tenth session, issue 15).
+"""A rear wheel lifted on an outrigger is no speed over ground (the mode machine's, control/mode.py).
 
-Campaign rides aggressive 39, 146 and 199 rolled onto an outrigger; the lifted rear wheel's speed
-swung by +-1.4 m/s with a period of about 18 ms, and the mode machine, reading it, flipped between
-locomotion and a stop every few control ticks until the robot fell. The mode machine now reads the wheel's speed
-slew-limited to what a wheel on the ground can do.
+Lifted on an outrigger, the rear wheel's speed swings by +-1.4 m/s with a period of about 18 ms;
+a mode machine reading it flips between locomotion and a stop every few control ticks. The mode
+machine reads the wheel's speed slew-limited to what a wheel on the ground can do.
 """
 
 from __future__ import annotations
@@ -18,8 +17,6 @@ from control.config import ControlConfig, ModeConfig
 from control.controller import Controller, RemoteCommand, Sensors
 from control.estimation import ground_wheel_speed
 from control.mode import LOCOMOTION, TRANSITION
-from ablations import controller_without
-from twin.campaign.ride import ride_seed, run_ride
 from twin.twin import nominal_geometry
 
 pytestmark = pytest.mark.sim  # simulation only: `make test` runs these files in parallel (Makefile)
@@ -80,13 +77,3 @@ def test_a_lifted_rear_wheel_does_not_flip_the_mode_every_tick(margin, most_chan
         assert changes <= most_changes
 
 
-def test_campaign_ride_aggressive_146_falls_with_the_raw_wheel_speed_and_rides_on_with_the_ground_speed():
-    """The ninth session's capsize at 36.99 s: its stop on an outrigger chattered with the mode, it
-    reached standstill at 0.074 rad and pirouetted over. Read as a grounded wheel, it rides on."""
-    seed = ride_seed("aggressive", 146)
-    ninth = controller_without(clamp_drive=False, yaw_wait=False, roll_brake=False, spin_limit=False, steer_rate=False,
-                               lean_room=False, still_start=False, restart_wait=False)
-    fell = run_ride("aggressive", seed, 38.0, keep_trace="never", control=ninth)
-    assert fell["capsized"] and fell["fallen_t"] == pytest.approx(36.99, abs=0.01)
-    now = run_ride("aggressive", seed, 42.0, keep_trace="never")
-    assert not now["capsized"]

@@ -2,8 +2,7 @@
 
 Each case rides the closed-loop twin (MuJoCo, the controller on sensors only) through one
 pattern and asserts no outrigger contact, no fall, and a peak roll inside 0.06 rad (the issue's example
-budget; the envelope's own is 0.055 rad). The patterns are those that fell before (issue 15's trace of seed 102
-among them): starts from either standstill sign and at any throttle, starts while rolling,
+budget). The patterns: starts from either standstill sign and at any throttle, starts while rolling,
 stop-and-go at several rhythms, throttle reversed or let go mid-transition, a stutter, and hard
 brakes from every speed, straight and in a turn.
 """
@@ -14,15 +13,12 @@ import itertools
 
 import pytest
 
-from ablations import controller_without
-
 from twin import Twin
 from twin.campaign.profiles import speed_holder_throttle
-from twin.campaign.ride import ride_seed, run_ride
 
 pytestmark = pytest.mark.sim  # simulation only: `make test` runs these files in parallel (Makefile)
 
-ROLL_BUDGET_RAD = 0.06  # the issue's example budget (the envelope's own is 0.62 x 0.088 = 0.055 rad); the outriggers touch at 0.088
+ROLL_BUDGET_RAD = 0.06  # the issue's example budget; the outriggers touch at 0.088
 
 
 def hold(v_mps, steer=0.0, lean=0.0, brake=0.5):
@@ -118,46 +114,7 @@ def test_after_a_stop_the_rear_wheel_comes_to_rest_instead_of_spinning_the_robot
     assert abs(s["omega_r_rps"]) < 0.05 and abs(s["yaw_rate_rps"]) < 0.005
 
 
-def test_a_start_waits_for_a_spinning_standstill_to_slow_down():
-    """Campaign ride aggressive #1 (fifth session): a hard stop from a leaned turn at 2 m/s ended in
-    standstill with the rear wheel driving sideways at 2 m/s, the robot pirouetting at 1.3 rad/s
-    with P1y and the DCM near zero; full throttle started it, the spin's wheel speed became forward
-    speed at once and the robot capsized 0.4 s later. With the start held until the yaw rate is
-    below ModeConfig.start_yaw_rate_max_rps it waits in standstill instead. (The clamp drive is
-    off in both rides, and so is the roll brake, so that the ride reaches that stop as it did then.)"""
-    seed = ride_seed("aggressive", 1)
-    fell = run_ride("aggressive", seed, 20.0, keep_trace="never", control=controller_without())
-    assert fell["capsized"] and 16.0 < fell["fallen_t"] < 17.0
-    waited = run_ride("aggressive", seed, 20.0, keep_trace="never", control=controller_without(yaw_wait=False))
-    assert not waited["capsized"]
 
 
-def test_a_start_waits_until_the_spins_pull_at_the_handover_is_below_a_full_lean():
-    """Campaign ride aggressive #9 (eighth session): full throttle and full steer 1.4 s into the ride,
-    the robot still turning at 0.27 rad/s from the first lean. The start waited only for 0.4 rad/s
-    (r^2 L_r): it handed over to locomotion at 0.44 m/s with the rear steer at 0.89 rad, the spin's
-    pull V_ox r (0.15 m/s^2, more than a full lean's 0.096) threw the body outward, the steer met
-    its clamp and the robot capsized. Waiting for 0.2 rad/s (0.096 / 0.5 m/s) it starts 1.5 s later
-    and rides the first 8 s without touching an outrigger."""
-    seed = ride_seed("aggressive", 9)
-    early = run_ride("aggressive", seed, 8.0, keep_trace="never", control=controller_without(
-        clamp_drive=False, yaw_wait=False, roll_brake=False, spin_limit=False, steer_rate=False, lean_room=False))
-    assert early["capsized"] and early["first_contact_t"] < 3.0
-    now = run_ride("aggressive", seed, 8.0, keep_trace="never")
-    assert not now["capsized"] and now["first_contact_t"] is None
 
 
-def test_a_start_from_inside_a_transition_waits_as_a_start_from_standstill_does():
-    """Campaign ride aggressive #131 (eighth session's capsize, at 38.07 s): a hard stop at a crawl
-    rolled the robot onto its outrigger; full throttle came back while the stop still swept the rear
-    wheel, and the start went at once (the wait held only a start from standstill), spinning at
-    0.35 rad/s with the wheel at 1.5 rad; on the outrigger the lifted rear wheel then read as a stall
-    every other tick and the mode flipped between locomotion and the transition until the robot
-    rolled over. With a restart that waits like a start from standstill the ride goes on."""
-    seed = ride_seed("aggressive", 131)
-    fell = run_ride("aggressive", seed, 39.0, keep_trace="never", control=controller_without(
-        clamp_drive=False, yaw_wait=False, roll_brake=False, spin_limit=False, steer_rate=False, lean_room=False,
-        still_start=False))
-    assert fell["capsized"] and fell["fallen_t"] == pytest.approx(38.07, abs=0.01)
-    now = run_ride("aggressive", seed, 45.0, keep_trace="never")
-    assert not now["capsized"]

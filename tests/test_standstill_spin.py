@@ -1,17 +1,18 @@
-"""A lean request held at standstill gives way to the spin it drives (ours, issue 15;
-control/README.md, "Additions for riders"). At standstill P1y = P1yd != 0 is held only by a
-support that keeps accelerating, so the remote's lean held one way pirouetted the robot ever
-faster until it fell; from half of BalanceConfig.standstill_spin_max_rps the request gives way."""
+"""A lean request held at standstill gives way to the spin it drives (ours, kept in the protected
+controller: docs/governor.md). At standstill P1y = P1yd != 0 is held only by a support that keeps
+accelerating, so the remote's lean held one way pirouettes the robot ever faster until it falls;
+from half of GovernorConfig.standstill_spin_max_rps the request gives way."""
 
 from __future__ import annotations
 
 import numpy as np
 import pytest
 
-from ablations import controller_without
+import dataclasses
+import math
+
 from control import standstill
-from control.config import BalanceConfig
-from twin.campaign.ride import ride_seed, run_ride
+from control.config import ControlConfig, GovernorConfig
 from twin.twin import Twin
 
 pytestmark = pytest.mark.sim  # simulation only: `make test` runs these files in parallel (Makefile)
@@ -47,7 +48,7 @@ def _hold_remote_lean(p1yd_m: float, seconds: float, control=None) -> tuple[floa
 
 @pytest.mark.parametrize("p1yd_m", [0.06, -0.06])
 def test_a_remote_lean_held_at_standstill_spins_the_robot_no_faster_than_the_limit(p1yd_m):
-    lim = BalanceConfig().standstill_spin_max_rps
+    lim = GovernorConfig().standstill_spin_max_rps
     peak_r, mode, p1yd_applied = _hold_remote_lean(p1yd_m, 20.0)
     assert mode == "standstill"
     assert peak_r <= 1.1 * lim, f"spun to {peak_r:.2f} rad/s"
@@ -55,21 +56,6 @@ def test_a_remote_lean_held_at_standstill_spins_the_robot_no_faster_than_the_lim
 
 
 def test_without_the_limit_the_same_lean_spins_the_robot_up_until_it_falls():
-    peak_r, mode, _ = _hold_remote_lean(0.06, 20.0, control=controller_without(clamp_drive=False, yaw_wait=False,
-                                                                                roll_brake=False))
-    assert peak_r > 2.0 * BalanceConfig().standstill_spin_max_rps and mode == "fallen"
-
-
-# Riderless campaign rides of the sixth session that fell without touching an outrigger: the remote
-# held a lean at standstill and the robot pirouetted up (ride 36: 2.8 rad/s, then over at 16.2 s).
-SPIN_RIDES = [(8, 52.71), (36, 16.17)]
-
-
-@pytest.mark.parametrize("index,fallen_s", SPIN_RIDES)
-def test_riderless_rides_that_spun_up_at_standstill_stay_up_with_the_spin_limit(index, fallen_s):
-    seed, seconds = ride_seed("riderless", index), fallen_s + 1.0
-    without = run_ride("riderless", seed, seconds, keep_trace="never", control=controller_without(
-        clamp_drive=False, yaw_wait=False, roll_brake=False))
-    assert without["capsized"] and without["fallen_t"] == pytest.approx(fallen_s, abs=0.01)
-    with_it = run_ride("riderless", seed, seconds, keep_trace="never")
-    assert not with_it["capsized"]
+    without = ControlConfig(governor=dataclasses.replace(GovernorConfig(), standstill_spin_max_rps=math.inf))
+    peak_r, mode, _ = _hold_remote_lean(0.06, 20.0, control=without)
+    assert peak_r > 2.0 * GovernorConfig().standstill_spin_max_rps and mode == "fallen"

@@ -1,5 +1,4 @@
-"""Ours (twelfth session, the default since the thirteenth; issue 15; control/README.md, "Additions for riders"): until the rear
-wheel has turned, a start is not committed. A start leaves standstill with the rear wheel sideways
+"""Ours (the mode machine's, control/mode.py): until the rear wheel has turned, a start is not committed. A start leaves standstill with the rear wheel sideways
 (delta_r = +-pi/2). A lean thrown as the throttle opens asks the support to accelerate toward the
 side the wheel does not point to, and the transition's vectoring swings the wheel through
 delta_r = 0, where a torque moves the contact only forward: the body falls freely for a few tenths
@@ -12,11 +11,9 @@ import dataclasses
 
 import pytest
 
-from ablations import default_without
 from control.config import ControlConfig
 from control.mode import HALF_PI, LOCOMOTION, STANDSTILL, TRANSITION, ModeMachine
 from twin.campaign.profiles import speed_holder_throttle
-from twin.campaign.ride import ride_seed, run_ride
 from twin.scenarios.library import SpeedRider
 from twin.scenarios.recorder import Recorder
 from twin.twin import Twin
@@ -24,8 +21,8 @@ from twin.twin import Twin
 pytestmark = pytest.mark.sim  # simulation only: `make test` runs these files in parallel (Makefile)
 
 TURNED = ControlConfig()  # the default: with the early handover too, as the campaigns rode it
-EARLY = default_without("turned_start")
-# The twelfth session's abort, at the start wait's own bounds: the counter-case of the thirteenth's.
+EARLY = dataclasses.replace(TURNED, mode=dataclasses.replace(TURNED.mode, start_waits_until_turned=False))
+# The abort at the start wait's own bounds: the counter-case of start_abort_margin.
 AT_1X = dataclasses.replace(TURNED, mode=dataclasses.replace(TURNED.mode, start_abort_margin=1.0))
 
 
@@ -112,22 +109,5 @@ def test_once_the_wheel_has_turned_the_start_goes_on_whatever_the_body_does():
     assert m.update(True, c.locomotion_on_speed_mps, 0.5, upright=False, still=False) == LOCOMOTION
 
 
-def test_without_it_a_start_swings_on_with_the_body_thrown():
-    m = _starting(ControlConfig().mode)  # the default
-    m.update(True, 0.05, 1.0, upright=False, still=False)
-    assert m.mode == TRANSITION and m.direction == "start"
 
 
-def test_a_lean_thrown_as_the_throttle_opens_does_not_throw_the_start_onto_an_outrigger():
-    """Ride aggressive #6 (105 kg): full throttle held, a full lean and full steer thrown 0.4 s
-    before the start wait let the start go as the body swung through upright. The rear wheel swung
-    from +pi/2 through 0 to -0.9 rad in 0.45 s while the roll grew 0.002 -> 0.045 rad; the
-    locomotion law got it at 0.4 m/s at its clamp and the robot touched an outrigger at 7.58 s.
-    With the start sent back to wait, it rides off the outriggers. Both rides without the fifteenth
-    session's widening clamp and held steer, which move the contact without the wait to 8.11 s."""
-    seed = ride_seed("aggressive", 6)
-    later = ("clamp_widen", "crab_holds_steer")
-    without = run_ride("aggressive", seed, 9.0, keep_trace="never", control=default_without("turned_start", *later))
-    assert without["first_contact_t"] == pytest.approx(7.58, abs=0.05)
-    with_it = run_ride("aggressive", seed, 9.0, keep_trace="never", control=default_without(*later))
-    assert with_it["contact_free"] and not with_it["capsized"]

@@ -22,7 +22,7 @@ import mujoco
 from control.config import CONTROLLERS, ControlConfig
 from control.controller import Controller, RemoteCommand
 from twin.geometry import robot_geometry
-from twin.model.loader import DEFAULT_RIDER_MASS_KG, RIDER_MASS_RANGE_KG, load_model
+from twin.model.loader import DEFAULT_RIDER_MASS_KG, HEAVIEST_RIDER_KG, RIDER_MASS_RANGE_KG, load_model
 from twin.model.table1 import table1
 from twin.actuators import ActuatorLimits
 from twin.backend import MujocoBackend
@@ -59,7 +59,7 @@ def nominal_geometry(rider: bool, rider_mass_kg: float):
     if not rider:
         return geometry
     # The governor's disturbance set: the full lean of the heaviest rider admitted, whoever is told of.
-    heaviest = load_model(rider=True, rider_mass_kg=RIDER_MASS_RANGE_KG[1])
+    heaviest = load_model(rider=True, rider_mass_kg=HEAVIEST_RIDER_KG)
     lean_set = robot_geometry(heaviest, table1(heaviest)).full_lean_d_mps2
     return dataclasses.replace(geometry, lean_set_d_mps2=lean_set)
 

@@ -10,6 +10,7 @@ import numpy as np
 from control.config import ControlConfig, ModeConfig
 
 from twin.campaign.profiles import make_profile
+from twin.model.loader import HEAVIEST_RIDER_KG
 from twin.campaign.trace import TICK_S, InputTrace, Plant, apply
 from twin.sensors import SensorConfig
 
@@ -36,7 +37,7 @@ def vary_plant(profile_name: str, rider: bool, seed: int, law: str = "paper", ac
         imu_roll_bias_rad=float(r.uniform(-0.003, 0.003)),
         gyro_bias_rps=float(r.uniform(-0.003, 0.003)),
     )
-    mass = round(float(r.uniform(45.0, 110.0)), 3) if rider else 70.0
+    mass = round(float(r.uniform(45.0, HEAVIEST_RIDER_KG)), 3) if rider else 70.0
     cog = round(float(r.uniform(-0.05, 0.05)), 4)
     slope = r.random() < CROSS_SLOPE_SHARE
     angle = round(float(r.uniform(-CROSS_SLOPE_MAX_RAD, CROSS_SLOPE_MAX_RAD)), 5)

@@ -24,6 +24,9 @@ SCENE_XML = MODEL_DIR / "scene.xml"
 
 DEFAULT_RIDER_MASS_KG = 70.0
 RIDER_MASS_RANGE_KG = (30.0, 150.0)
+# The heaviest rider the protection covers (control/governor.py's disturbance set) and the
+# campaign's riders are drawn up to.
+HEAVIEST_RIDER_KG = 110.0
 TERRAINS = ("flat", "cable_ramp", "cross_slope", "slope")  # inclined roads: twin/terrain.py
 INERTIA_SCALE_RANGE = (0.5, 2.0)  # plant variation: every body's central inertia x this
 COG_OFFSET_RANGE_M = (-0.10, 0.10)  # plant variation: the robot's CoG moved up (+) or down

@@ -1,0 +1,133 @@
+"""The governor's guarantee on its own model (control/governor.py, docs/governor.md).
+
+Property tests: the running model of the governor integrated at the balance tick with the governor
+in the loop, from an admissible state, under sampled rider requests (steer, remote lean, the VEF's
+V_byd) and sampled disturbances from the set (any lean within +-D, thrown to the other side at
+random instants). The roll, the rear steer and its rate stay within their bounds at every tick.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from control.config import ControlConfig, GovernorConfig
+from control.governor import Governor, largest_step, running_model
+from twin.twin import nominal_geometry
+
+pytestmark = pytest.mark.sim  # simulation only: `make test` runs these files in parallel (Makefile)
+
+G = nominal_geometry(True, 70.0)
+C = ControlConfig()
+DT_S = 0.002
+LAMBDAS = (C.balance.lambda1, C.balance.lambda2)
+
+
+def governor(rider: bool = True) -> Governor:
+    return Governor(G.omega_rps, G.l_m, G.l_f_m, G.l_eq_m, LAMBDAS, G.lean_set_d_mps2 if rider else 0.0,
+                    G.outrigger_rad, C.drive.front_steer_max_rad, 2.2, C.balance.steer_rate_max_rps, C.governor)
+
+
+GOV = governor()
+GOV_RIDERLESS = governor(rider=False)
+
+
+def closed_loop_ride(gov: Governor, v_mps: float, seed: int, seconds: float = 6.0) -> dict:
+    """The model at a frozen grid speed, the governor deciding its references every tick."""
+    rng = np.random.default_rng(seed)
+    a, b, bd, c, dv = running_model(G.omega_rps, v_mps, G.l_m, G.l_f_m, *LAMBDAS, C.governor.steer_servo_s)
+    # Exact discretisation over a tick (zero-order hold on the references and d).
+    n = 4
+    aug = np.zeros((n + 4, n + 4))
+    aug[:n, :n], aug[:n, n:n + 3], aug[:n, n + 3] = a * DT_S, b * DT_S, bd * DT_S
+    from control.governor import expm
+
+    e = expm(aug)
+    phi, gam = e[:n, :n], e[:n, n:]
+    gov.reset()
+    x = np.zeros(4)
+    d_max = gov.lean_set_d_mps2
+    d = 0.0
+    request = np.zeros(3)
+    worst = {"roll": 0.0, "tan_dr": 0.0, "rate": 0.0}
+    inadmissible = 0
+    for k in range(int(seconds / DT_S)):
+        if rng.random() < 0.004:  # a new rider action every 0.5 s on average
+            request = np.array([rng.choice([-1.0, 1.0, 0.0, rng.uniform(-1, 1)]) * C.drive.front_steer_max_rad,
+                                rng.uniform(-0.06, 0.06) if d_max == 0.0 else 0.0,
+                                rng.uniform(-0.3, 0.3)])
+        if rng.random() < 0.003:  # a lean thrown anywhere in the set, as a step
+            d = float(rng.choice([-d_max, d_max, 0.0, rng.uniform(-d_max, d_max)]))
+        gov.observe(d, DT_S)
+        refs = gov.step(v_mps, x, request, DT_S)
+        inadmissible += not gov.status.admissible
+        y = c @ x + dv @ refs
+        worst["roll"] = max(worst["roll"], abs(y[0]) / G.l_eq_m)
+        worst["tan_dr"] = max(worst["tan_dr"], abs(y[1]))
+        worst["rate"] = max(worst["rate"], abs(y[2]))
+        x = phi @ x + gam @ np.append(refs, d)
+    worst["inadmissible_ticks"] = inadmissible
+    return worst
+
+
+@pytest.mark.parametrize("v_mps", [0.6, 0.8, 1.0])
+@pytest.mark.parametrize("seed", range(4))
+def test_with_a_rider_the_roll_and_the_rear_steer_stay_within_their_bounds_for_any_lean_in_the_set(v_mps, seed):
+    w = closed_loop_ride(GOV, v_mps, seed)
+    tol = 1.02  # between the prediction's samples (docs/governor.md)
+    assert w["roll"] <= tol * GOV.roll_limit_rad, w
+    assert w["tan_dr"] <= tol * math.tan(C.governor.rear_steer_limit_rad), w
+    assert w["rate"] <= tol * C.governor.rear_steer_rate_share * C.balance.steer_rate_max_rps, w
+
+
+@pytest.mark.parametrize("v_mps", [1.0, 1.5, 2.0])
+@pytest.mark.parametrize("seed", range(3))
+def test_riderless_the_remotes_lean_and_steer_keep_the_roll_within_its_bound(v_mps, seed):
+    w = closed_loop_ride(GOV_RIDERLESS, v_mps, seed)
+    assert w["roll"] <= 1.02 * GOV_RIDERLESS.roll_limit_rad, w
+
+
+def test_without_the_governor_the_same_requests_leave_the_bounds():
+    """The counter-case: the requests of the property tests, applied as they come, break the bound."""
+    a, b, bd, c, dv = running_model(G.omega_rps, 1.0, G.l_m, G.l_f_m, *LAMBDAS, C.governor.steer_servo_s)
+    x = np.zeros(4)
+    refs = np.array([C.drive.front_steer_max_rad, 0.0, 0.3])  # full steer, and a V_byd the VEF may ask
+    peak = 0.0
+    for _ in range(int(4.0 / 0.001)):
+        x = x + 0.001 * (a @ x + b @ refs + bd * G.lean_set_d_mps2)
+        peak = max(peak, abs(x[0]) / G.l_eq_m)
+    assert peak > GOV.roll_limit_rad
+
+
+def test_holding_the_last_reference_is_always_admissible_after_an_admissible_step():
+    """kappa = 0 keeps the state inside the set: the governor can always hold (its recursive feasibility)."""
+    i = GOV.bin_of(0.8)
+    base = GOV.pair_free[i] @ np.zeros(4)
+    assert np.all(np.abs(base) <= GOV.pair_room[i])
+    assert largest_step(base, np.zeros_like(base), GOV.pair_room[i]) == 1.0
+
+
+def test_the_disturbance_set_is_the_heaviest_riders_full_lean():
+    heaviest = nominal_geometry(True, 110.0).full_lean_d_mps2
+    assert G.lean_set_d_mps2 == pytest.approx(heaviest)
+    assert nominal_geometry(True, 45.0).lean_set_d_mps2 == pytest.approx(heaviest)  # whoever the controller is told of
+    assert nominal_geometry(False, 70.0).lean_set_d_mps2 == 0.0
+
+
+def test_the_top_speed_with_a_rider_is_where_the_set_still_fits_at_rest():
+    """At rest (x = 0, no references) the set fits from a walk to about 1 m/s with a rider; riderless to 2.2 m/s."""
+    def fits(gov, v):
+        k = gov.bin_of(v)
+        return np.max(np.abs(gov.free[k] @ np.zeros(4)) - gov.room[k]) <= 0.0
+
+    with_rider = [float(v) for v in GOV.speeds_mps if fits(GOV, v)]
+    assert 0.9 <= max(with_rider) <= 1.2 and min(with_rider) <= 0.6
+    assert all(fits(GOV_RIDERLESS, v) for v in GOV_RIDERLESS.speeds_mps)
+
+
+def test_the_protection_layer_has_at_most_fifteen_constants():
+    import dataclasses
+
+    assert len(dataclasses.fields(GovernorConfig)) <= 15
