@@ -28,8 +28,9 @@ def test_the_estimate_stays_within_5_mrad_of_the_truth_through_the_ride_scenario
     assert err.max() < 0.005, err.max()  # measured 0.0014 rad: gallop, trot, a lean turn, a steer turn, a stop
 
 
-def _full_steer_errors(v: float):
-    """The twin's estimate, and a naive tilt (no turn compensation) fed the very same samples."""
+def _turn_errors(v: float):
+    """The twin's estimate, and a naive tilt (no turn compensation) fed the very same samples, in the
+    tightest turn a rider asks for: full steer with the lean that turns the same way."""
     tw = Twin(seed=0)
     naive = ComplementaryFilter(1.0, compensate_turns=False)
     inner = tw.controller.step
@@ -43,29 +44,30 @@ def _full_steer_errors(v: float):
     ours, theirs, yaw = [], [], []
     for k in range(int(14 / 0.01)):
         t = k * 0.01
-        tw.set_rider(steer=1.0 if t > 6 else 0.0, throttle=speed_holder_throttle(v, st["v_ox_mps"], 0.5))
+        turning = t > 6
+        tw.set_rider(steer=1.0 if turning else 0.0, lean_rad=-0.3 if turning else 0.0,
+                     throttle=speed_holder_throttle(v, st["v_ox_mps"], 0.5))
         st = tw.step(0.01)
         if t > 6:
             ours.append(abs(st["roll_est_rad"] - st["roll_rad"]))
             theirs.append(abs(naive.roll_rad - st["roll_rad"]))
         if t > 7:  # the turn, once the front wheel has reached its steer
             yaw.append(st["yaw_rate_rps"])
-    return max(ours), max(theirs), float(np.mean(yaw)), tw.controller.envelope.full_steer_steady_state(v).yaw_rate_rps
+    return max(ours), max(theirs), float(np.mean(yaw))
 
 
-def test_at_1_5_mps_with_full_steer_the_estimate_stays_within_10_mrad_where_a_naive_tilt_does_not():
-    ours, naive, yaw, yaw_ss = _full_steer_errors(1.5)
-    # A real turn: its mean yaw rate at least the steady full-steer turn the envelope allows (0.27 rad/s
-    # with the 0.055 rad budget; measured 0.29; one sample swings +-0.05 rad/s with the gait).
-    assert yaw > abs(yaw_ss)
-    assert ours < 0.01, ours  # measured 0.0016 rad (naive: 0.047)
+def test_in_a_tight_turn_the_estimate_stays_within_10_mrad_where_a_naive_tilt_does_not():
+    ours, naive, yaw = _turn_errors(1.0)
+    assert yaw > 0.15  # a real turn: a radius under 7 m
+    assert ours < 0.01, ours
     assert naive > 3 * ours  # the centripetal acceleration fools the uncompensated accelerometer
 
 
-def test_the_controller_can_balance_on_the_estimate():
+def test_the_controller_balances_on_the_estimate_by_default():
     from control.config import ControlConfig
 
-    tw = Twin(seed=0, control=ControlConfig(attitude_source="estimator"))
+    assert ControlConfig().attitude_source == "estimator"
+    tw = Twin(seed=0)
     st = tw.reset()
     for k in range(int(12 / 0.01)):
         tw.set_rider(throttle=speed_holder_throttle(1.5 if k > 200 else 0.0, st["v_ox_mps"], 0.5))

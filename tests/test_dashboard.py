@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 from PIL import Image
 
-from control.config import BalanceConfig, ModeConfig
+from control.config import GovernorConfig, ModeConfig
 from server.testing import launch_chromium
 from server.testing import Service, events_since, last_event_seq
 
@@ -215,7 +215,7 @@ def test_a_remote_lean_held_at_standstill_spins_the_robot_boundedly_and_the_note
         assert s["mode"] == "standstill", s["mode"]
         peak_r = max(peak_r, abs(s["yaw_rate_rps"]))
         time.sleep(0.1)
-    assert 0.3 < peak_r < 1.1 * BalanceConfig().standstill_spin_max_rps, peak_r  # it spins, boundedly
+    assert 0.3 < peak_r < 1.1 * GovernorConfig().standstill_spin_max_rps, peak_r  # it spins, boundedly
     _remote_off_rider_back(service, page)
 
 
@@ -337,7 +337,7 @@ def test_a_newcomer_full_throttle_full_diagonal_brake_and_go_stays_upright(servi
     page.mouse.move(x, y)
     page.mouse.down()
     page.mouse.move(x, y - 90, steps=3)  # full throttle
-    assert until(lambda s: s["v_ox_mps"] > 2.0, 30), service.state()["v_ox_mps"]
+    assert until(lambda s: s["v_ox_mps"] > 0.8, 30), service.state()["v_ox_mps"]  # the governor's top speed with a rider
     page.mouse.move(x + 90, y - 90, steps=2)  # full diagonal: up and to the right
     watch(1.5)
     note = page.locator("[data-testid=envelope-note]")

@@ -41,21 +41,22 @@ def test_fore_stance_toes_slip_less_than_a_fifth_of_the_ground_speed(slip):
         assert slip[j]["slip_fraction"] < 0.20, (j, slip[j]["slip_fraction"])
 
 
-@pytest.mark.parametrize("v_mps", [1.5, 2.0])
-def test_no_sole_strikes_the_ground_in_a_full_steer_turn(v_mps):
-    """Rolled into the budget in a full-steer turn (0.047-0.049 rad), the low side's feet must still clear the ground."""
+@pytest.mark.parametrize("v_mps", [1.0, 2.0])
+def test_no_sole_strikes_the_ground_in_the_tightest_turn(v_mps):
+    """Rolled into the tightest turn a rider asks for (full steer, the lean that turns the same way,
+    at the speed asked or the governor's), the low side's feet must still clear the ground."""
     tw = Twin(seed=0)
     st = tw.reset()
     m, d = tw.model, tw.data
     soles = {mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_GEOM, n) for n in ("lf_sole", "rf_sole", "lh_sole", "rh_sole")}
     peak, strikes = 0.0, 0
     for k in range(int(14 / 0.01)):
-        tw.set_rider(steer=1.0 if k * 0.01 > 6 else 0.0, throttle=speed_holder_throttle(v_mps, st["v_ox_mps"], 0.5))
+        turning = k * 0.01 > 6
+        tw.set_rider(steer=1.0 if turning else 0.0, lean_rad=-0.3 if turning else 0.0,
+                     throttle=speed_holder_throttle(v_mps, st["v_ox_mps"], 0.5))
         st = tw.step(0.01)
         peak = max(peak, abs(st["roll_rad"]))
         strikes += sum(1 for i in range(d.ncon) if {d.contact[i].geom1, d.contact[i].geom2} & soles)
-    # A real turn: rolled past the steady full-steer roll the envelope allows (0.041 rad, 0.75 of the budget).
-    ss = tw.controller.envelope.full_steer_steady_state(v_mps)
-    assert peak > abs(ss.p1y_m) / tw.controller.geometry.l_eq_m
+    assert peak > 0.025  # a real turn: rolled into it
     assert strikes == 0
     assert st["mode"] == "locomotion" and st["outrigger_events"] == 0

@@ -116,6 +116,19 @@ def test_the_disturbance_set_is_the_heaviest_riders_full_lean():
     assert nominal_geometry(False, 70.0).lean_set_d_mps2 == 0.0
 
 
+@pytest.mark.parametrize("rider_kg", [45.0, 70.0, 105.0])
+def test_the_full_lean_disturbance_of_the_geometry_is_the_one_the_observer_measures(rider_kg):
+    """g dy / h from the model (twin/geometry.py) against the governor's held disturbance after a full
+    lean held at standstill for 30 s, nominal plant. Within 15 %: the observer runs the nominal 70 kg model."""
+    from twin.twin import Twin
+
+    tw = Twin(rider=True, rider_mass_kg=rider_kg, seed=0)
+    tw.set_rider(lean_rad=0.3)
+    tw.step(30.0)
+    measured = abs(tw.controller.governor.d_slow_mps2)
+    assert nominal_geometry(True, rider_kg).full_lean_d_mps2 == pytest.approx(measured, rel=0.15)
+
+
 def test_the_top_speed_with_a_rider_is_where_the_set_still_fits_at_rest():
     """At rest (x = 0, no references) the set fits from a walk to about 1 m/s with a rider; riderless to 2.2 m/s."""
     def fits(gov, v):

@@ -353,12 +353,12 @@ function renderStatus(s) {
   const limiting = !!(env && env.limiting && s.mode !== "fallen");
   $("envelope-note").hidden = !limiting;
   if (limiting) {
-    const names = {steer: "steering", lean: "lean response", p1yd: "P1yd", speed: "speed", rear_steer: "rear steer (at its clamp: the drive and the front wheel take over)"};
+    const names = {steer: "steering", lean: "lean response", p1yd: "P1yd", speed: "speed", rear_steer: "rear steer (at its clamp: the drive takes over)"};
     const what = env.limited.map((k) => names[k] || k).join(" and ");
     // At standstill the only limit is on P1yd: the static roll budget, or the spin a held lean drives.
     $("envelope-text").textContent = s.mode === "standstill"
-      ? `${what} limited at standstill (roll budget ±${env.roll_budget_rad.toFixed(3)} rad; a lean held here spins the robot, yaw ${fmt(s.yaw_rate_rps, 2, "rad/s")})`
-      : `${what} limited at this speed (roll budget ±${env.roll_budget_rad.toFixed(3)} rad, steer ≤ ${env.steer_limit_rad.toFixed(3)} rad)`;
+      ? `${what} limited at standstill (roll bound ±${env.roll_budget_rad.toFixed(3)} rad; a lean held here spins the robot, yaw ${fmt(s.yaw_rate_rps, 2, "rad/s")})`
+      : `${what} limited at this speed by the governor (roll bound ±${env.roll_budget_rad.toFixed(3)} rad for any lean, speed ≤ ${fmt(env.speed_limit_mps, 1, "m/s")})`;
   }
   // A start asked for at standstill, or while a stop is still under way, waits for the robot to be still and upright (control/mode.py).
   const wait = s.start_wait;
