@@ -7,7 +7,7 @@ tens of seconds, and one time constant says how they are blended; an EKF would a
 would have to tune and defend for no gain in the two angles.
 
     predict:  roll, pitch += Euler rates (ZYX kinematics of the gyro's body rates) * dt
-    correct:  roll, pitch += (angles of the gravity direction - roll, pitch) * dt / tau
+    correct:  roll, pitch += trust * (angles of the gravity direction - roll, pitch) * dt / tau
 
 The accelerometer measures specific force f = a - g in the body frame. A naive tilt takes f for
 -g and is fooled by every acceleration of the IMU: in a steady turn at 1.5 m/s and 0.3 rad/s the
@@ -15,7 +15,8 @@ centripetal 0.45 m/s^2 tilts it by 0.046 rad, more than half the outriggers' 0.0
 the IMU's kinematic acceleration from what the controller knows without the simulator,
 a = (V_ox_dot, omega_z V_ox, -omega_y V_ox) (forward speed V_ox from the rear wheel, Eq. (V_ry)'s
 family; body rates from the gyro), and blend only what is left, which is gravity plus the
-transients the time constant averages away.
+transients the time constant averages away. `trust` falls to 0 while |f| departs from g by
+more than a few percent: a jolt is not gravity.
 """
 
 from __future__ import annotations
@@ -54,6 +55,9 @@ class ComplementaryFilter:
     # rad/s): a start while the robot drops onto an outrigger read 0.57 rad from the impact.
     still_s: float = 0.1
     _still_for_s: float = 0.0
+    # The accelerometer is trusted in full while |f| is within this share of g, not at all past
+    # twice it: a jolt (a wheel over a cable ramp) is no gravity, and tilted the estimate 0.05 rad.
+    trust_band: float = 0.05
 
     def reset(self) -> None:
         self.roll_rad, self.p_prev, self.p_dot, self.t_s = None, None, 0.0, 0.0
@@ -68,7 +72,7 @@ class ComplementaryFilter:
     def step(self, gyro_rps, accel_mps2, v_ox_mps: float, v_ox_dot_mps2: float, dt_s: float,
              v_oy_mps: float = 0.0) -> tuple[float, float]:
         """One sample. v_oy_mps: the body's lateral velocity from the steering (the robot crabs when
-        the rear wheel steers: V_oy = (L_f/L) V_ry + (L_r/L) V_ox delta_f, control/envelope.py)."""
+        the rear wheel steers: V_oy = (L_f/L) V_ry + (L_r/L) V_ox delta_f, control/closed_loop.py)."""
         p, q, r = gyro_rps
         fx, fy, fz = accel_mps2
         if dt_s > 0:
@@ -99,7 +103,9 @@ class ComplementaryFilter:
         pitch_rate = q * math.cos(self.roll_rad) - r * math.sin(self.roll_rad)
         self.t_s += dt_s
         tau = min(self.tau_s, 0.02 + self.tau_s * self.t_s / self.levelling_s)
-        k = min(1.0, dt_s / tau)
+        norm = math.sqrt(fx * fx + fy * fy + fz * fz)
+        trust = min(1.0, max(0.0, 2.0 - abs(norm - G_MPS2) / (self.trust_band * G_MPS2)))
+        k = trust * min(1.0, dt_s / tau)
         self.roll_rad += roll_rate * dt_s + k * (roll_g - self.roll_rad)
         self.pitch_rad += pitch_rate * dt_s + k * (pitch_g - self.pitch_rad)
         return self.roll_rad, self.pitch_rad

@@ -124,6 +124,7 @@ class Controller:
         if config.controller not in CONTROLLERS:
             raise ValueError(f"controller must be one of {list(CONTROLLERS)}, got {config.controller!r}")
         self.protected = config.controller == "protected"
+        self.mode_config = config.mode  # the same mode machine in both controllers (the paper's gap, filled)
         # The protection layer (control/governor.py): the protected controller only.
         self.governor = Governor(
             geometry.omega_rps, geometry.l_m, geometry.l_f_m, geometry.l_eq_m,
@@ -161,7 +162,7 @@ class Controller:
     # -- state ---------------------------------------------------------------------------
     def reset(self, standstill_sign: float = 1.0, joint_pos_rad: dict | None = None) -> None:
         c = self.config
-        self.modes = ModeMachine(c.mode, standstill_sign)
+        self.modes = ModeMachine(self.mode_config, standstill_sign)
         self.cpg = Cpg(c.gait)
         g = self.gain_schedule.current
         self.vef = VirtualExternalForce(g.k_dob, g.k_vef)
@@ -259,7 +260,7 @@ class Controller:
         """The mode machine (control/mode.py), and what a mode change resets."""
         prev_mode = self.mode
         fallen = self.modes.has_fallen(e.roll_rad, e.roll_rate_rps, self.geometry.omega_rps)
-        mc = self.config.mode
+        mc = self.mode_config
         dcm_m = max(abs(e.p1y_m), abs(e.p1y_m + e.p1y_dot_mps / self.geometry.omega_rps))
         upright = dcm_m < mc.start_dcm_max_m
         still = abs(e.yaw_rate_rps) < mc.start_yaw_rate_max_rps

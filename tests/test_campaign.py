@@ -1,8 +1,9 @@
-"""Issue 15, item 4: the robustness campaign as a product feature (small settings; `make campaign` runs the full one)."""
+"""The robustness campaign as a product feature (small settings; `make campaign` runs the full one)."""
 
 from __future__ import annotations
 
 import json
+import math
 import secrets
 import subprocess
 from pathlib import Path
@@ -64,6 +65,24 @@ def test_plant_variations_cover_the_issue_ranges():
     assert -0.05 <= min(cogs) < -0.04 and 0.04 < max(cogs) <= 0.05
     noise = [p.sensors["gyro_noise_rps"] / 0.002 for p in plants]
     assert 1.0 <= min(noise) and max(noise) <= 2.0 and max(noise) > 1.9
+    slopes = [p for p in plants if p.terrain == "cross_slope"]
+    assert 0.15 < len(slopes) / len(plants) < 0.35  # a quarter on a cross slope ...
+    assert all(abs(p.terrain_angle_rad) <= math.radians(2.0) for p in slopes)  # ... of up to +-2 deg
+    assert min(p.terrain_angle_rad for p in slopes) < 0.0 < max(p.terrain_angle_rad for p in slopes)
+
+
+HELD_OUT_SEED = 3  # never tuned on (docs/ROBUSTNESS.md: tuning on seed 0, reporting on seed 1)
+
+
+def test_a_held_out_campaign_on_every_profile_rides_without_a_capsize(tmp_path, capsys):
+    """10 rides x 30 s per profile on seed 3, the protected controller: no capsize anywhere; the
+    contact-free counts are printed (the targets are the full campaign's, docs/ROBUSTNESS.md)."""
+    summary = run_campaign(list(PROFILES), rides=10, seconds=30.0, workers=2, out=tmp_path, progress=False,
+                           seed=HELD_OUT_SEED, report=False)
+    counts = {n: (p["contact_free"], p["rides"]) for n, p in summary["profiles"].items()}
+    with capsys.disabled():
+        print("\nheld-out seed 3, contact-free rides:", ", ".join(f"{n} {c}/{r}" for n, (c, r) in counts.items()))
+    assert all(p["capsized"] == 0 for p in summary["profiles"].values()), summary["profiles"]
 
 
 def test_an_input_trace_re_simulates_exactly_every_field_equal(tmp_path):

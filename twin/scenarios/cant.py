@@ -24,12 +24,14 @@ from twin.twin import Twin
 CANT_RAD = 0.035
 CANT_SPEED_MPS = 1.5
 CANT_WINDOW_S = 20.0
-# The cant compares the paper's own claim (the VEF and the paper's law as published, with and
-# without the VEF) and our front_rear law; it runs these whichever controller is asked for.
-CONTROLLERS = {  # label: (vef, locomotion law, controller)
-    "base model + VEF (paper)": (True, "paper", "paper"),
-    "base model, no VEF": (False, "paper", "paper"),
-    "front_rear (ours)": (True, "front_rear", "protected"),
+# The cant compares the paper's own claim (its law of Eq. (u_run) with the VEF, and without) and
+# our front_rear law, each on the controller asked for (front_rear: on the protected one). The
+# paper's controller as published does not start on the cant: its standstill law never brings the
+# sideways-rolling support to rest there, and the start waits for the robot to be still.
+CONTROLLERS = {  # label: (vef, locomotion law)
+    "base model + VEF (paper)": (True, "paper"),
+    "base model, no VEF": (False, "paper"),
+    "front_rear (ours)": (True, "front_rear"),
 }
 
 
@@ -68,7 +70,8 @@ def _cant_run(vef: bool, law: str, controller: str, terrain: str, angle: float, 
 def cant(seed: int = 0, controller: str = "protected") -> ScenarioResult:
     """Straight at 1.5 m/s, 20 s, on a 2 deg cant and on the flat, for three controllers."""
     runs, metrics = {}, {}
-    for label, (vef, law, ctrl) in CONTROLLERS.items():
+    for label, (vef, law) in CONTROLLERS.items():
+        ctrl = "protected" if law == "front_rear" else controller
         for terrain, angle in (("cross_slope", CANT_RAD), ("flat", 0.0)):
             r = _cant_run(vef, law, ctrl, terrain, angle, seed)
             runs[(label, terrain)] = r

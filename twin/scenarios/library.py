@@ -157,10 +157,13 @@ def _phase_relations(s: dict, mask: np.ndarray) -> dict:
 
 def ride(seed: int = 0, controller: str = "protected", rider_mass_kg: float | None = None, cog_height_offset_m: float = 0.0,
          inertia_scale: float = 1.0) -> ScenarioResult:
-    """The outdoor course: gallop at 2.0 m/s, trot at 1.0 m/s, a weight-shift turn, stop.
+    """The outdoor course: 2.0 m/s asked (a gallop), trot at 1.0 m/s, a weight-shift turn, stop.
 
+    The paper's controller gallops at 2.0 m/s. The protected one holds the governor's top speed
+    with a rider (about 1 m/s: where a full lean of the heaviest rider thrown at any instant still
+    fits the roll bound, docs/governor.md) and trots there.
     rider_mass_kg, cog_height_offset_m: a plant the controller is not told about (it keeps
-    believing the nominal 70 kg rider and CoG: issue 12's margins, twin/README.md).
+    believing the nominal 70 kg rider and CoG: twin/README.md).
     """
     variation = {} if rider_mass_kg is None else {"rider_mass_kg": rider_mass_kg}
     tw = Twin(rider=True, seed=seed, controller=controller, cog_height_offset_m=cog_height_offset_m, inertia_scale=inertia_scale, **variation)
@@ -222,14 +225,18 @@ def ride(seed: int = 0, controller: str = "protected", rider_mass_kg: float | No
     checks = {
         "no_outrigger_contact": metrics["outrigger_events"] == 0,
         "v_ox_never_above_2.2": metrics["max_v_ox_mps"] <= 2.2,
-        "gallop_at_2mps": metrics["gait_at_2mps"] == "gallop" and abs(metrics["v_ox_gallop_mps"] - 2.0) < 0.15,
-        "gallop_phases_LF=RF_LH=RH_fore_hind_pi": abs(rel_g["LF-RF"]) < tol and abs(rel_g["LH-RH"]) < tol and abs(abs(rel_g["LF-LH"]) - math.pi) < tol,
         "trot_at_1mps": metrics["gait_at_1mps"] == "trot" and abs(metrics["v_ox_trot_mps"] - 1.0) < 0.15,
         "trot_phases_LF=RH_RF=LH_pairs_pi": abs(rel_t["LF-RH"]) < tol and abs(rel_t["RF-LH"]) < tol and abs(abs(rel_t["RF-LF"]) - math.pi) < tol,
         "fore_aft_visible_in_v_ox": metrics["fore_aft_v_ox_ripple_mps"] > 0.002 and corr > 0.3,
         "lean_turn_is_counter_intuitive": lean_mean < -0.05 and yaw_rate_mean > 0.02,
         "returns_to_standstill": metrics["final_mode"] == "standstill" and abs(abs(metrics["final_delta_r_rad"]) - math.pi / 2) < 0.05,
     }
+    if controller == "paper":  # the paper's gallop at 2.0 m/s
+        checks["gallop_at_2mps"] = metrics["gait_at_2mps"] == "gallop" and abs(metrics["v_ox_gallop_mps"] - 2.0) < 0.15
+        checks["gallop_phases_LF=RF_LH=RH_fore_hind_pi"] = (abs(rel_g["LF-RF"]) < tol and abs(rel_g["LH-RH"]) < tol
+                                                           and abs(abs(rel_g["LF-LH"]) - math.pi) < tol)
+    else:  # the governor's top speed with a rider: no faster than the set allows at rest (docs/governor.md)
+        checks["held_at_the_governors_top_speed"] = metrics["v_ox_gallop_mps"] < 1.3
     return _result("ride", rec, metrics, checks)
 
 
@@ -276,7 +283,9 @@ def bump(seed: int = 0, controller: str = "protected") -> ScenarioResult:
     }
     checks = {
         "crossed_the_ramp": crossed,
-        "at_about_1.5mps": crossed and abs(v_at_ramp - 1.5) < 0.2,
+        # 1.5 m/s asked: the paper's controller rides it; the protected one its top speed with a rider.
+        "at_about_1.5mps" if controller == "paper" else "at_the_governors_top_speed":
+            crossed and (abs(v_at_ramp - 1.5) < 0.2 if controller == "paper" else 0.8 < v_at_ramp < 1.3),
         "no_outrigger_contact": metrics["outrigger_events"] == 0,
         "sway_settles_within_3s": crossed and metrics["settle_s_after_rear_to_0.01"] <= 3.0,
     }
