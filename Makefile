@@ -49,9 +49,12 @@ bench: $(STAMP)
 	$(PY) -m bench
 
 # The full robustness campaign of docs/ROBUSTNESS.md: 200 rides of 60 s per profile, all cores.
+# SEED 0 is the one tuned on, 1 the held-out one; CONTROLLER protected (default) or paper.
 CAMPAIGN_OUT ?= campaign-out
+SEED ?= 0
+CONTROLLER ?= protected
 campaign: $(STAMP)
-	$(PY) -m twin.campaign.cli run --rides 200 --seconds 60 --out $(CAMPAIGN_OUT)
+	$(PY) -m twin.campaign.cli run --rides 200 --seconds 60 --seed $(SEED) --controller $(CONTROLLER) --out $(CAMPAIGN_OUT)
 
 clean:
 	rm -rf $(VENV) build *.egg-info test-artifacts

@@ -224,7 +224,7 @@ class FrontRearConfig:
     """The opt-in locomotion law with both steered wheels (ours, control/front_rear.py).
 
     The numbers were chosen on lean steps (0 -> 0.3 and -0.3 -> +0.3 rad) at 0.6-2.2 m/s with
-    45-110 kg riders in MuJoCo (docs/ROBUSTNESS.md, fourth session), then checked on campaign rides.
+    45-110 kg riders in MuJoCo (control/README.md).
     """
 
     active_above_mps: float = 0.45  # the law takes over from the paper's above this speed ...
@@ -267,52 +267,28 @@ class ModeConfig:
     throttle_start: float = 0.05  # throttle that starts the standstill -> locomotion transition
     locomotion_on_speed_mps: float = 0.2  # enter the locomotion law above this
     locomotion_on_steer_rad: float = 0.6  # ... and with |delta_r| below this (cos 0.83: the law is well-conditioned)
-    # ... or (ours, issue 15) above this speed with |delta_r| up to the locomotion clamp: a transition
-    # that rolls fast with the wheel turned runs away (each turn throws the mass outward, the DCM law
-    # turns the wheel further), and only the steering law models that coupling. From 0.4 m/s (the
-    # fifth session's); from 0.2, the law's own lowest speed (twelfth session, the default since the
-    # thirteenth): a start with a full lean then no longer builds roll between 0.2 and 0.4 m/s
-    # (aggressive #10: 0.006 -> 0.020 rad in 0.2 s, then the clamp); the first 80 aggressive rides
-    # went from 42 to 59 contact-free (docs/ROBUSTNESS.md, twelfth and thirteenth sessions).
+    # ... or above this speed with |delta_r| up to the locomotion clamp: a transition rolling with the
+    # wheel turned runs away (each turn throws the mass outward), and only the steering law models that.
     locomotion_on_fast_speed_mps: float = 0.2
     locomotion_on_fast_steer_rad: float = 0.9
     locomotion_off_speed_mps: float = 0.15  # below this with no throttle: go back to standstill
-    # While delta_r travels, part of the forward torque pushes sideways; cap it so
-    # that the balance torque dominates until the locomotion law takes over.
+    # While delta_r travels, part of the forward torque pushes sideways: capped so the balance torque dominates.
     transition_forward_torque_max_nm: float = 40.0
-    # A start waits until |P1y| and the standstill DCM |P1y + P1y_dot/omega| are below this (ours): full throttle
-    # the instant a hard stop reached standstill, still rolled 0.03 rad, carried that roll into the
-    # start and onto an outrigger. Above a full lean's own offset of P1y (0.011 m).
+    # A start waits for |P1y| and the DCM |P1y + P1y_dot/omega| below this: a roll carried into a start
+    # is carried onto an outrigger. Above a full lean's own offset of P1y (0.011 m).
     start_dcm_max_m: float = 0.015
-    # ... and for the robot to have stopped spinning: a hard stop from a leaned turn can end at
-    # standstill with the rear wheel still driving sideways at 2 m/s, the robot pirouetting about
-    # its front contact at 1.3 rad/s (the DCM law balances that spin); a start then turns that
-    # wheel speed into forward speed at once and the spin's centripetal pull r^2 L_r (1 m/s^2,
-    # ten full leans) threw the robot over. r^2 L_r below a full lean's 0.096 m/s^2: r < 0.4 rad/s.
-    # That bounds the spin at standstill; once rolling, the spin's pull is V_ox r, and the start
-    # handed over at 0.4-0.5 m/s: V_ox r below a full lean there needs r < 0.2 rad/s (eighth
-    # session: with 0.4 a start at 0.27 rad/s reached locomotion with the rear steer at its clamp).
+    # ... and for the spin to be slow: once rolling at the hand-over's 0.4-0.5 m/s its pull V_ox r must
+    # stay below a full lean's 0.096 m/s^2.
     start_yaw_rate_max_rps: float = 0.2
-    # ... and a start from inside a transition waits the same (ours, ninth session): going again
-    # during a stop, and a stall in locomotion (on an outrigger, the lifted rear wheel reads as
-    # one), bypassed the wait; all five capsizes of the eighth session's campaign started that way,
-    # on an outrigger or spinning. Not upright or not still, a stall is a stop; a stop asked to go
-    # again goes on to standstill. False: the eighth session's machine (ablations).
+    # ... and a start from inside a transition (going again during a stop, a stall) waits the same.
     restart_waits: bool = True
-    # ... and until the rear wheel has turned within locomotion_on_steer_rad a start goes back to a
-    # stop when the body stops being upright or still (ours, twelfth session): a lean thrown as the
-    # throttle opens swung the wheel through delta_r = 0, where it has no lateral authority, and
-    # the start handed over with the body already thrown (the first 40 aggressive rides: 31 -> 37
-    # contact-free, at the cost of waiting: 4 -> 15 s per minute). The default since the thirteenth
-    # session, with start_abort_margin below (docs/ROBUSTNESS.md).
+    # ... and until the wheel has turned within locomotion_on_steer_rad a start goes back to a stop when
+    # the body stops being upright or still: swung through delta_r = 0 the wheel has no lateral authority.
     start_waits_until_turned: bool = True
-    # ... and it goes back only when the body leaves this multiple of the wait's bounds (ours,
-    # thirteenth session): at 1x a plain start's own motion crossed the DCM bound for a tick and
-    # went back for 0.2 s, and on the cant the standing robot turned on while its start flickered.
+    # ... past this multiple of the wait's bounds only: a plain start's own motion crosses them for a tick.
     start_abort_margin: float = 2.0
-    # The mode machine reads the rear wheel's speed slew-limited to this multiple
-    # of the fastest a grounded wheel can change it, tau_max / (m_y R_r) (Table I; ours, tenth
-    # session): a lifted wheel's speed is no speed over ground. 0: the raw speed (ablations).
+    # The mode machine reads the rear wheel's speed slew-limited to this multiple of the fastest a
+    # grounded wheel can change it, tau_max / (m_y R_r): a wheel lifted on an outrigger is no speed over ground.
     ground_wheel_accel_margin: float = 2.0
     transition_goal_gain_per_s: float = 1.5  # weak pull of delta_r toward the mode's goal angle
     stop_brake_gain_nm_per_mps: float = 120.0

@@ -102,11 +102,11 @@ class ModeMachine:
             if not wants_motion and v_ox_mps < c.locomotion_off_speed_mps:
                 self.direction = "stop"
             elif c.start_waits_until_turned and abs(delta_r_rad) > c.locomotion_on_steer_rad and not settled:
-                # Not yet turned, the start is not yet committed (ours, twelfth session): a lean or a
+                # Not yet turned, the start is not yet committed (ours): a lean or a
                 # spin that comes while the wheel still points sideways sends it back to standstill
                 # to wait, as a start from there does; swung on, the wheel crossed delta_r = 0 with no
                 # lateral authority and the locomotion law got the body already thrown. Only past
-                # twice the wait's bounds (`settled`, thirteenth session): a start's own motion
+                # twice the wait's bounds (`settled`): a start's own motion
                 # crosses them for a tick.
                 self.direction = "stop"
         elif m == TRANSITION and self.direction == "stop":

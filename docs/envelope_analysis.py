@@ -1,4 +1,4 @@
-"""docs/envelope_gains.png: the closed-loop analysis behind the envelope (control/envelope.py).
+"""docs/envelope_gains.png: the closed loop with the front steer put back (control/closed_loop.py).
 
     .venv/bin/python docs/envelope_analysis.py
 """
@@ -22,8 +22,8 @@ OUT = Path(__file__).resolve().parent / "envelope_gains.png"
 
 def main() -> Path:
     g, c = nominal_geometry(True, 70.0), ControlConfig()
-    b, e = c.balance, c.envelope
-    budget = e.roll_budget_fraction * g.outrigger_rad
+    b = c.balance
+    budget = c.governor.roll_limit_fraction * g.outrigger_rad
     speeds = np.linspace(0.2, 2.2, 81)
     cases = {"VEF, δ_f left to the observer (paper's footnote, literal)": (True, False),
              "VEF, δ_f fed into the observer's model (ours)": (True, True),
@@ -54,7 +54,7 @@ def main() -> Path:
         a_.legend(fontsize=8)
     ax[0, 0].set_title("Front steer → yaw rate (closed loop)")
     ax[0, 1].set_title("Front steer → roll")
-    # The envelope: delta_f allowed by the roll budget alone, and what full steer then does.
+    # The delta_f whose steady roll alone reaches the governor's roll bound, and the turn it makes.
     allow, a_lat, steer_limit = [], [], c.drive.front_steer_max_rad
     for v in speeds:
         h = abs(steady_state(g.omega_rps, v, g.l_m, g.l_f_m, b.lambda1, b.lambda2, delta_f_rad=1.0).p1y_m)
@@ -64,10 +64,10 @@ def main() -> Path:
         a_lat.append(abs(v * ss.yaw_rate_rps))
     ax[1, 0].plot(speeds, allow, label="δ_f allowed (full steer), rad")
     ax[1, 0].plot(speeds, a_lat, label="lateral acceleration at full steer, m/s²")
-    ax[1, 0].axhline(9.81 * np.tan(budget), color="r", linestyle=":", label=f"g tan({budget:.3f} rad) roll budget")
+    ax[1, 0].axhline(9.81 * np.tan(budget), color="r", linestyle=":", label=f"g tan({budget:.3f} rad) roll bound")
     ax[1, 0].axhline(9.81 * np.tan(g.outrigger_rad), color="k", linestyle="--", label="g tan(0.088 rad) outriggers")
     ax[1, 0].set_xlabel("V_ox, m/s")
-    ax[1, 0].set_title("The envelope: full steer is scaled to the roll budget")
+    ax[1, 0].set_title("Steady state: the steer whose roll alone reaches the roll bound")
     ax[1, 0].legend(fontsize=8)
     ax[1, 0].grid(True, alpha=0.3)
     ax[1, 1].set_xlabel("V_ox, m/s")

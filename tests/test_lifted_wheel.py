@@ -72,7 +72,7 @@ def test_a_lifted_rear_wheel_does_not_flip_the_mode_every_tick(margin, most_chan
         last = c.mode
     assert c.mode in (LOCOMOTION, TRANSITION)
     if most_changes is None:
-        assert changes > 50  # the chatter of the ninth session's controller
+        assert changes > 50  # the chatter of a mode machine on the raw speed
     else:
         assert changes <= most_changes
 

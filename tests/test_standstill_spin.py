@@ -58,4 +58,5 @@ def test_a_remote_lean_held_at_standstill_spins_the_robot_no_faster_than_the_lim
 def test_without_the_limit_the_same_lean_spins_the_robot_up_until_it_falls():
     without = ControlConfig(governor=dataclasses.replace(GovernorConfig(), standstill_spin_max_rps=math.inf))
     peak_r, mode, _ = _hold_remote_lean(0.06, 20.0, control=without)
-    assert peak_r > 2.0 * GovernorConfig().standstill_spin_max_rps and mode == "fallen"
+    # It falls, spinning well past the limit (at 1.8x it; the lean is held to the static roll bound, 0.052 m).
+    assert mode == "fallen" and peak_r > 1.5 * GovernorConfig().standstill_spin_max_rps

@@ -94,7 +94,7 @@ def _cant_start(control: ControlConfig) -> tuple[list[str], str]:
 
 def test_on_the_cant_a_start_goes_at_once_where_the_waits_own_bounds_sent_it_back():
     """On the 2 deg cant the standing robot leans on the road and turns slowly. With the abort at
-    the wait's own bounds (the twelfth session's) its start went back twice and went only 2.2 s
+    the wait's own bounds its start went back twice and went only 2.2 s
     later, while the robot turned on (1.0 rad instead of 0.5 at 1.5 m/s; the cant run then
     crossed the slope 57 deg off its fall line). At twice them, it goes at once."""
     assert _cant_start(TURNED) == (["start"], LOCOMOTION)

@@ -188,8 +188,8 @@ def test_steering_the_grip_bar_left_turns_left():
     t.step(3.0)
     t.set_rider(throttle=0.3, steer=0.6)
     s = t.step(2.0)
-    # At ~1.75 m/s the envelope scales the grip to the roll budget (0.6 of full steer: ~0.05 rad).
-    assert s["delta_f_rad"] > 0.02 and s["yaw_rate_rps"] > 0.1
+    # The governor gives the grip what its bound leaves at this speed (docs/governor.md): a turn to the left.
+    assert s["delta_f_rad"] > 0.0 and s["yaw_rate_rps"] > 0.02
     assert s["outrigger_events"] == 0
 
 
@@ -216,4 +216,4 @@ def test_a_start_survives_a_stuttering_throttle(seed):
     t.set_rider(throttle=0.69)
     s = t.step(4.0)
     assert s["outrigger_events"] == 0
-    assert s["mode"] == "locomotion" and s["v_ox_mps"] > 1.5
+    assert s["mode"] == "locomotion" and s["v_ox_mps"] > 0.8  # riding, at the governor's top speed with a rider

@@ -89,7 +89,7 @@ class Base(_Part):
 class State(_Part):
     """`koraidon/state`: SI units in the names; x forward, y left, z up; roll positive about +x."""
 
-    schema_: Literal[8] = Field(alias="schema")
+    schema_: Literal[9] = Field(alias="schema")
     t: float = Field(description="simulated time, s")
     seq: int
     mode: Literal[MODES]  # type: ignore[valid-type]

@@ -381,7 +381,9 @@ def riderless(seed: int = 0, controller: str = "protected") -> ScenarioResult:
         if p1yd == 0.0:
             continue
         m = window(s, a, b)
-        followed.append({"p1yd_m": p1yd, "p1y_mean_m": float(np.mean(s["p1y"][m]))})
+        # The robot's own lean (the truth, P1y = -l_eq sin(phi_b)), not the controller's estimate of it.
+        p1y_true = -tw.geometry.l_eq_m * np.sin(s["roll"][m])
+        followed.append({"p1yd_m": p1yd, "p1y_mean_m": float(np.mean(p1y_true)), "p1y_est_mean_m": float(np.mean(s["p1y"][m]))})
     dw = window(s, *drive_window)
     metrics = {
         "p1y_tracking": followed,
