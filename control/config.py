@@ -215,6 +215,9 @@ class GovernorConfig:
     # response to d: delta_r grows as V_ox falls, phi_b as it rises): there, outside the set, the speed
     # limit may rise and the drive at the rear steer's clamp may accelerate; above it neither.
     crawl_speed_mps: float = 0.5
+    # The speed limit moves toward the governed grid speed no faster than this: a limit stepping between
+    # grid speeds at every tick made the drive torque chatter by +-50 N m at the top speed.
+    speed_limit_rate_mps2: float = 0.5
     # A remote lean held at standstill spins the robot up without bound; from half this yaw rate it gives way (standstill.spin_share).
     standstill_spin_max_rps: float = 1.2
 

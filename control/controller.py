@@ -311,8 +311,15 @@ class Controller:
         self._front_steer(delta_f, dt_s)
         u = locomotion.running_input(gains, p1y, p1yd, v_by, v_byd, v_ry)
         demand = self._rear_steer_and_fore_aft(u, e, d.tau_demand_nm, dt_s)
-        tau = inputs.speed_limited(demand + self.tau_fore_aft_nm, v_ox, v_limit, c.drive)
+        # The speed limit acts on the rider's demand; the fore-aft perturbation (zero-mean, Sec. III-D)
+        # rides on top, or a limiter holding V_ox at the limit would cancel it.
+        tau = self._with_fore_aft(inputs.speed_limited(demand, v_ox, v_limit, c.drive))
         return LawOutput(u, v_byd, delta_f, p1yd, self._with_clamp_drive(tau, u, e))
+
+    def _with_fore_aft(self, tau_nm: float) -> float:
+        """The fore-aft perturbation torque of Sec. III-D added, within the motor's torque."""
+        lim = self.config.drive.tau_drive_max_nm
+        return max(-lim, min(lim, tau_nm + self.tau_fore_aft_nm))
 
     def _front_steer(self, delta_f_rad: float, dt_s: float) -> None:
         """Remember the front steer commanded and its rate (the observer's delta_f terms)."""
@@ -396,7 +403,7 @@ class Controller:
         )
         if demand < 0.0:  # stand up, then brake
             demand *= front_rear.brake_share(cf, e.roll_rad)
-        tau = inputs.speed_limited(demand + self.tau_fore_aft_nm, v_ox, self.v_limit_mps, c.drive)
+        tau = self._with_fore_aft(inputs.speed_limited(demand, v_ox, self.v_limit_mps, c.drive))
         return LawOutput(u, 0.0, fr.delta_f_rad, self._p1y_target_m, self._with_clamp_drive(tau, u, e))
 
     def _with_clamp_drive(self, tau_nm: float, u_mps2: float, e: Estimate) -> float:

@@ -245,6 +245,7 @@ class Governor:
 
     def reset(self) -> None:
         self.v_applied = np.zeros(3)  # [delta_f_cmd, P1yd, V_byd]
+        self.v_limit_mps: float | None = None  # the speed limit as applied (rate limited); None: not yet in locomotion
         self.d_slow_mps2 = 0.0
         self.status = GovernorStatus(self.roll_limit_rad, self.front_steer_max_rad, speed_limit_mps=float(self.speeds_mps[-1]))
 
@@ -301,6 +302,10 @@ class Governor:
         v_limit = self._speed_limit(i, v_ox_mps, x0, v, dc, admissible)
         if "steer" in limited:  # the steer before the speed: slow down to where the asked steer fits
             v_limit = min(v_limit, self._speed_for_steer(x0, v, wanted[0], dc))
+        if self.v_limit_mps is None:
+            self.v_limit_mps = v_limit
+        step_v = self.cfg.speed_limit_rate_mps2 * dt_s
+        self.v_limit_mps = v_limit = self.v_limit_mps + max(-step_v, min(step_v, v_limit - self.v_limit_mps))
         if v_limit < self.speeds_mps[-1] - 1e-9 and v_ox_mps > v_limit - self.cfg.v_step_mps:
             limited.append("speed")
         ss = self.ss_ref[i] @ v + self.ss_dist[i] * dc  # steady [phi_b, tan delta_r] at this speed
@@ -383,6 +388,7 @@ class Governor:
         df = self.v_applied[0]
         df += max(-step, min(step, -df))
         self.v_applied = np.array([df, p1yd, 0.0])
+        self.v_limit_mps = None  # locomotion starts from the governed limit, not from the last one
         limited = ("p1yd",) if p1yd != p1yd_m else ()
         self.status = GovernorStatus(self.roll_limit_rad, 0.0, bool(limited), limited,
                                      -math.asin(max(-1.0, min(1.0, p1yd / self.l_eq))), 0.0,

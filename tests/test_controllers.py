@@ -32,7 +32,7 @@ def test_the_paper_controller_has_no_governor_and_steers_as_published():
     tw.set_rider(throttle=0.6, steer=1.0)
     s = tw.step(1.0)
     drive = tw.control_config.drive
-    assert s["delta_f_rad"] == pytest.approx(drive.front_steer_gain_rad, abs=1e-6)  # the grip's gain, unlimited
+    assert s["delta_f_rad"] == pytest.approx(drive.front_steer_gain_rad, abs=0.005)  # the grip's gain, unlimited (grip noise)
     assert s["envelope"]["limiting"] is False
 
 

@@ -197,10 +197,13 @@ def ride(seed: int = 0, controller: str = "protected", rider_mass_kg: float | No
     tr = window(s, *trot_window)
     lt = window(s, *lean_turn_window)
     rel_g, rel_t = _phase_relations(s, g), _phase_relations(s, tr)
-    # Fore-aft perturbation visible in V_ox: V_ox's derivative follows the perturbation torque.
-    dv = np.gradient(s["v_ox"][g], s["t"][g])
-    corr = float(np.corrcoef(dv, s["tau_fa"][g])[0, 1]) if np.std(s["tau_fa"][g]) > 0 else 0.0
-    v_detr = s["v_ox"][g] - np.convolve(s["v_ox"][g], np.ones(51) / 51, mode="same")
+    # Fore-aft perturbation visible in V_ox: V_ox's derivative follows the perturbation torque. Where
+    # the rider rides below the speed limit: at the 2.0 m/s gallop with the paper's controller, at the
+    # 1.0 m/s trot with the protected one (at its top speed the limiter holds V_ox and masks the ripple).
+    fa = g if controller == "paper" else tr
+    dv = np.gradient(s["v_ox"][fa], s["t"][fa])
+    corr = float(np.corrcoef(dv, s["tau_fa"][fa])[0, 1]) if np.std(s["tau_fa"][fa]) > 0 else 0.0
+    v_detr = s["v_ox"][fa] - np.convolve(s["v_ox"][fa], np.ones(51) / 51, mode="same")
     lean_mean = float(np.mean(s["lean"][lt]))
     yaw_rate_mean = float(np.mean(s["yaw_rate"][lt]))
     metrics = {
