@@ -234,8 +234,9 @@ class Controller:
         if gains_now is not self._applied_gains:
             self._apply_gains(gains_now)
         att = self._attitude(s, dt_s)
-        # The estimate once it has levelled; until then (the first second after a reset) the IMU's own output.
-        use_estimate = self.config.attitude_source == "estimator" and self.attitude.levelled
+        # The estimator's attitude from the gyro and the accelerometer only (the IMU's own attitude
+        # output only when asked for, for comparison).
+        use_estimate = self.config.attitude_source == "estimator" and att is not None
         e = estimate(s, self.geometry, att if use_estimate else None)
         self._filter_wheel_accel(e.omega_r_rps, dt_s)
         self.ground_wheel_rps = ground_wheel_speed(self.ground_wheel_rps, e.omega_r_rps, dt_s, self.ground_accel_max_rps2)

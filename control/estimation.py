@@ -33,9 +33,7 @@ def estimate(s, geometry, attitude: tuple[float, float] | None = None) -> Estima
     attitude: (roll, pitch) from the attitude estimator (control/attitude.py) instead of the IMU's
     own quaternion (ControlConfig.attitude_source)."""
     g = geometry
-    roll, pitch, _ = roll_pitch_yaw(s.imu_quat_wxyz)
-    if attitude is not None:
-        roll, pitch = attitude
+    roll, pitch = attitude if attitude is not None else roll_pitch_yaw(s.imu_quat_wxyz)[:2]
     roll_rate, yaw_rate = euler_rates(roll, pitch, s.imu_gyro_rps)
     p1y, p1y_dot = standstill.p1y_from_roll(roll, roll_rate, g.l_eq_m)
     delta_r, omega_r = s.rear_steer_rad, s.rear_wheel_rps

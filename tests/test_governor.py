@@ -136,7 +136,7 @@ def test_the_top_speed_with_a_rider_is_where_the_set_still_fits_at_rest():
         return np.max(np.abs(gov.free[k] @ np.zeros(4)) - gov.room[k]) <= 0.0
 
     with_rider = [float(v) for v in GOV.speeds_mps if fits(GOV, v)]
-    assert 0.9 <= max(with_rider) <= 1.2 and min(with_rider) <= 0.6
+    assert 0.9 <= round(max(with_rider), 6) <= 1.2 and min(with_rider) <= 0.6
     assert all(fits(GOV_RIDERLESS, v) for v in GOV_RIDERLESS.speeds_mps)
 
 

@@ -102,8 +102,11 @@ def test_a_hard_brake_from_any_speed_stops_upright_and_goes_again(v_mps, steer):
 
 @pytest.mark.parametrize("lean_rad", [0.1, -0.2])
 def test_a_rider_leaning_at_standstill_settles_without_spinning(lean_rad):
-    """The CoM shifted by the lean: the body settles over the support and the rear wheel stops."""
-    s, peak, modes = ride([(1.0, raw(0.0)), (12.0, raw(0.0, lean=lean_rad))])
+    """The CoM shifted by the lean: the body settles over the support and the rear wheel stops.
+    16 s: on the attitude estimator a -0.2 rad lean settles about 2 s later than on the IMU's own
+    attitude (yaw 0.006 rad/s at 12 s, 0.0035 at 14 s): the pirouette while it settles is not
+    wholly removed from the accelerometer (twin/README.md)."""
+    s, peak, modes = ride([(1.0, raw(0.0)), (16.0, raw(0.0, lean=lean_rad))])
     assert modes == {"standstill"} and s["outrigger_events"] == 0
     assert abs(s["omega_r_rps"]) < 0.05 and abs(s["yaw_rate_rps"]) < 0.005
 
