@@ -51,8 +51,9 @@ class ComplementaryFilter:
     p_dot: float = 0.0
     v_oy_prev: float | None = None
     v_oy_dot: float = 0.0
-    # It starts only after the IMU has been still this long (|f| within 2 % of g, |gyro| < 0.05
-    # rad/s): a start while the robot drops onto an outrigger read 0.57 rad from the impact.
+    # It starts only after the accelerometer has read gravity alone this long (|f| within 2 % of g,
+    # the IMU's own motion removed): a start while the robot drops onto an outrigger read 0.57 rad
+    # from the impact. Not a still gyro: a ride may begin moving at its first tick.
     still_s: float = 0.1
     _still_for_s: float = 0.0
     # The accelerometer is trusted in full while |f| is within this share of g, not at all past
@@ -93,7 +94,7 @@ class ComplementaryFilter:
         roll_g, pitch_g = gravity_angles((fx, fy, fz))
         if self.roll_rad is None:
             # Start from the accelerometer once it has read gravity alone for still_s.
-            still = abs(math.sqrt(fx * fx + fy * fy + fz * fz) - G_MPS2) < 0.02 * G_MPS2 and max(abs(p), abs(q), abs(r)) < 0.05
+            still = abs(math.sqrt(fx * fx + fy * fy + fz * fz) - G_MPS2) < 0.02 * G_MPS2
             self._still_for_s = self._still_for_s + dt_s if still else 0.0
             if self._still_for_s < self.still_s:
                 return 0.0, 0.0

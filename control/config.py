@@ -218,6 +218,7 @@ class GovernorConfig:
     # The speed limit moves toward the governed grid speed no faster than this: a limit stepping between
     # grid speeds at every tick made the drive torque chatter by +-50 N m at the top speed.
     speed_limit_rate_mps2: float = 0.5
+    period_s: float = 0.02  # the governor decides at 50 Hz, inside its predictions' 0.01-0.05 s spacing
     # A remote lean held at standstill spins the robot up without bound; from half this yaw rate it gives way (standstill.spin_share).
     standstill_spin_max_rps: float = 1.2
 

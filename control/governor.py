@@ -246,6 +246,7 @@ class Governor:
     def reset(self) -> None:
         self.v_applied = np.zeros(3)  # [delta_f_cmd, P1yd, V_byd]
         self.v_limit_mps: float | None = None  # the speed limit as applied (rate limited); None: not yet in locomotion
+        self._since_s = math.inf  # since the last decision: the first step decides
         self.d_slow_mps2 = 0.0
         self.status = GovernorStatus(self.roll_limit_rad, self.front_steer_max_rad, speed_limit_mps=float(self.speeds_mps[-1]))
 
@@ -267,10 +268,21 @@ class Governor:
     def step(self, v_ox_mps: float, x0: np.ndarray, request: np.ndarray, dt_s: float) -> np.ndarray:
         """The references [delta_f_cmd, P1yd, V_byd] for this tick, and the speed limit in status.
 
+        The governor decides every GovernorConfig.period_s; between, the references are held
+        (kappa = 0, which keeps the state inside the set).
+
         Args:
             v_ox_mps: V_ox. x0: [P1y, V_by, V_ry, delta_f] now (from the sensors).
             request: [delta_f the rider (or remote) asks for, P1yd asked for, V_byd of the VEF].
         """
+        self._since_s += dt_s
+        if self._since_s + 1e-9 >= self.cfg.period_s:
+            elapsed, self._since_s = min(self._since_s, self.cfg.period_s), 0.0
+            self._decide(v_ox_mps, x0, request, elapsed)
+        return self.v_applied
+
+    def _decide(self, v_ox_mps: float, x0: np.ndarray, request: np.ndarray, dt_s: float) -> None:
+        """One decision of the governor (step), dt_s after the last."""
         dc = self.held_center_mps2()
         i = self.bin_of(v_ox_mps)
         # The rows of the two grid speeds around V_ox (the model is frozen at a grid speed).
@@ -318,7 +330,6 @@ class Governor:
             predicted_yaw_rate_rps=float(vv * (v[0] - ss[1]) / self.l),
             speed_limit_mps=v_limit, admissible=bool(admissible),
         )
-        return v
 
     def _least_excess(self, base, col, room, vj, rj) -> float:
         """Outside the set: hold the reference, or take it toward 0 (toward the request only where that
@@ -389,6 +400,7 @@ class Governor:
         df += max(-step, min(step, -df))
         self.v_applied = np.array([df, p1yd, 0.0])
         self.v_limit_mps = None  # locomotion starts from the governed limit, not from the last one
+        self._since_s = math.inf
         limited = ("p1yd",) if p1yd != p1yd_m else ()
         self.status = GovernorStatus(self.roll_limit_rad, 0.0, bool(limited), limited,
                                      -math.asin(max(-1.0, min(1.0, p1yd / self.l_eq))), 0.0,

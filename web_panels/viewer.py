@@ -225,7 +225,7 @@ class Viewer:
                 env = s.get("envelope") or {}
                 note = f"  \n*{' and '.join(env.get('limited', ()))} limited at this speed*" if env.get("limiting") else ""
                 replay = "  \n**REPLAY** of a recording" if s.get("replay") else ""
-                self.banner.content = f"### {s['mode']} · {s['gait']}{paused}{note}{replay}"
+                self.banner.content = f"### {s['mode']} · {s['gait']} · {s.get('controller', '')}{paused}{note}{replay}"
         self.status.content = (
             f"V_ox **{s['v_ox_mps']:.2f} m/s** · δr **{s['delta_r_rad']:+.2f} rad**  \n"
             f"φ_b **{roll:+.3f} rad** of ±{limit:.3f} (outrigger){' **CONTACT**' if contact else ''}  \n"

@@ -4,7 +4,8 @@ and docs/screenshots/timeline.png: the timeline dragged back to an earlier momen
     .venv/bin/python docs/screenshots/capture.py [timeline]
 
 Starts the whole service (server.testing.Service) and Debian's chromium, rides with the
-mouse on the joystick (full throttle to a gallop, then a gentle left turn), and saves the page.
+mouse on the joystick (full throttle to the governor's top speed, then a left turn with the
+lean that turns left), and saves the page.
 """
 
 from __future__ import annotations
@@ -46,17 +47,21 @@ def main() -> Path:
             x, y = box["x"] + box["width"] / 2, box["y"] + box["height"] / 2
             page.mouse.move(x, y)
             page.mouse.down()
-            page.mouse.move(x, y - 90, steps=3)  # full throttle: trot, then gallop
+            page.mouse.move(x, y - 90, steps=3)  # full throttle: a trot at the governor's top speed
             end = time.monotonic() + 30
-            while s.state()["v_ox_mps"] < 1.9 and time.monotonic() < end:
+            while s.state()["v_ox_mps"] < 0.9 and time.monotonic() < end:
                 time.sleep(0.1)
-            page.mouse.move(x - 30, y - 85, steps=3)  # a gentle left turn at speed
+            time.sleep(3.0)
+            page.locator("[data-testid=lean]").fill("-0.2")  # the lean that turns left, and the grip's steer
+            page.mouse.move(x - 60, y - 80, steps=3)
             time.sleep(5.0)
             state = s.state()
             page.screenshot(path=str(OUT))
             page.mouse.up()
-            print(f"saved {OUT}: V_ox {state['v_ox_mps']:.2f} m/s, gait {state['gait']}, "
-                  f"roll {state['roll_rad']:+.3f} rad, outrigger contacts {state['outrigger_events']}")
+            print(f"saved {OUT}: {state['controller']}, V_ox {state['v_ox_mps']:.2f} m/s, gait {state['gait']}, "
+                  f"yaw {state['yaw_rate_rps']:+.3f} rad/s, roll {state['roll_rad']:+.3f} rad, "
+                  f"limited {state['envelope']['limited']}, speed limit {state['envelope']['speed_limit_mps']:.2f} m/s, "
+                  f"outrigger contacts {state['outrigger_events']}")
     finally:
         s.stop()
     return OUT
