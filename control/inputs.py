@@ -47,9 +47,10 @@ def remote_drive_torque(throttle: float, v_ox_mps: float, config: DriveConfig) -
 
 
 def speed_limited(tau_nm: float, v_ox_mps: float, v_limit_mps: float, config: DriveConfig) -> float:
-    """Cut the drive torque above the speed limit, then clip to the motor's limit."""
-    if v_ox_mps > v_limit_mps:
-        tau_nm = min(tau_nm, -config.speed_limit_gain_nm_per_mps * (v_ox_mps - v_limit_mps))
+    """The drive torque at most gain x (V_limit - V_ox): it fades as the limit nears and brakes past
+    it (continuous, so a rider at full throttle at the limit gets a steady torque, not a chatter
+    between the full pull and the cut), then clipped to the motor's limit."""
+    tau_nm = min(tau_nm, config.speed_limit_gain_nm_per_mps * (v_limit_mps - v_ox_mps))
     return max(-config.tau_drive_max_nm, min(config.tau_drive_max_nm, tau_nm))
 
 

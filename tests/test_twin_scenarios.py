@@ -129,3 +129,16 @@ def test_inertia_scale_changes_every_central_inertia_and_nothing_else():
     with pytest.raises(ValueError, match="inertia_scale"):
         load_model(inertia_scale=float("nan"))
 
+
+
+def test_no_turn_touches_the_outriggers_and_the_table_has_both_bounds(results):
+    """`twin-scenario turns`: full steer, and full steer with the lean, at 0.5-2.0 m/s asked. The
+    yaw-rate aims of control/README.md are reported there (the protected controller falls short of
+    them: docs/governor.md says why); no turn may touch an outrigger."""
+    from twin.scenarios.turns import table
+
+    r = _run(results, "turns")
+    assert r.checks["no_turn_touches_the_outriggers"], r.metrics
+    for row in r.metrics.values():
+        assert row["roll_bound_rps"] > 0 and row["wheel_bound_rps"] > 0
+    assert table(r).count("\n") == len(r.metrics) + 1
