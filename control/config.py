@@ -185,6 +185,9 @@ class DriveConfig:
     speed_limit_gain_nm_per_mps: float = 400.0  # torque cut above the speed limit
     remote_speed_max_mps: float = 1.5  # remote throttle 1.0 = this speed
     remote_speed_gain_nm_per_mps: float = 150.0
+    # The remote's speed request moves at most this fast (a wireless controller's ramp): a throttle let
+    # go at 1 m/s braked at 2 m/s^2 with full steer held, faster than the governor's frozen-speed model.
+    remote_accel_mps2: float = 0.5
     p1yd_max_m: float = 0.08
 
 

@@ -173,6 +173,7 @@ class Controller:
         self.wheel_accel_rps2 = 0.0
         self.ground_wheel_rps: float | None = None  # estimation.ground_wheel_speed
         self.at_clamp = False  # the rear steer at its clamp with the law pushing into it (this tick)
+        self.remote_throttle = 0.0  # the remote's throttle as ramped (_ramped_remote)
         self.delta_f_rad = 0.0  # the front steer commanded last tick, and its rate
         self.delta_f_rate_rps = 0.0
         self._alpha_dt, self._alpha = None, 0.0
@@ -240,8 +241,8 @@ class Controller:
         e = estimate(s, self.geometry, att if use_estimate else None)
         self._filter_wheel_accel(e.omega_r_rps, dt_s)
         self.ground_wheel_rps = ground_wheel_speed(self.ground_wheel_rps, e.omega_r_rps, dt_s, self.ground_accel_max_rps2)
-        d = inputs.arbitrate(s.grip_pull, s.grip_steer, remote, self.rider_present, e.v_ox_mps,
-                             self.config.drive, self.config.mode.throttle_start)
+        d = inputs.arbitrate(s.grip_pull, s.grip_steer, self._ramped_remote(remote, dt_s), self.rider_present,
+                             e.v_ox_mps, self.config.drive, self.config.mode.throttle_start)
         mode = self._mode(e, d, support_requested)
         if mode == FALLEN:
             return self._fallen_step(e)
@@ -316,6 +317,16 @@ class Controller:
         # rides on top, or a limiter holding V_ox at the limit would cancel it.
         tau = self._with_fore_aft(inputs.speed_limited(demand, v_ox, v_limit, c.drive))
         return LawOutput(u, v_byd, delta_f, p1yd, self._with_clamp_drive(tau, u, e))
+
+    def _ramped_remote(self, remote: RemoteCommand, dt_s: float) -> RemoteCommand:
+        """The remote's throttle (a speed request) moved toward its value at DriveConfig.remote_accel_mps2."""
+        c = self.config.drive
+        wanted = max(0.0, min(1.0, remote.throttle))
+        step = c.remote_accel_mps2 * dt_s / c.remote_speed_max_mps
+        self.remote_throttle = self.remote_throttle + max(-step, min(step, wanted - self.remote_throttle))
+        if not remote.enabled:
+            self.remote_throttle = 0.0
+        return dataclasses.replace(remote, throttle=self.remote_throttle)
 
     def _with_fore_aft(self, tau_nm: float) -> float:
         """The fore-aft perturbation torque of Sec. III-D added, within the motor's torque."""
