@@ -40,14 +40,15 @@ def write_report(records: list, summary: dict, path: Path, worst: int = 6) -> Pa
     for b, f, c, n in zip(bars, fr, cap, names):
         ax_b.text(b.get_x() + b.get_width() / 2, f + 1, f"{f:.1f} %\n{c} capsized", ha="center", fontsize=8)
     ax_b.axhline(99, color="k", linestyle="--", linewidth=0.8)
-    ax_b.axhline(95, color="gray", linestyle=":", linewidth=0.8)
+    ax_b.axhline(97, color="gray", linestyle=":", linewidth=0.8)
     ax_b.set_ylim(0, 115)
     ax_b.set_ylabel("rides with no outrigger contact, %")
-    ax_b.set_title("Contact-free rides (green: no capsize; dashed 99 %, dotted 95 %)")
+    ax_b.set_title("Contact-free rides (green: no capsize; dashed 99 %, dotted 97 %)")
     ax_b.tick_params(axis="x", labelsize=8)
 
     ax_t = fig.add_subplot(grid[1, :])
-    for r in sorted(records, key=lambda r: -r["peak_roll_rad"])[:worst]:
+    traced = [r for r in records if "roll_10hz_rad" in r]  # (records read back from rides.jsonl carry none)
+    for r in sorted(traced, key=lambda r: -r["peak_roll_rad"])[:worst]:
         y = np.array(r["roll_10hz_rad"])
         ax_t.plot(np.arange(1, len(y) + 1) * 0.1, y, linewidth=1,
                   label=f"{r['profile']} #{r['index']} seed {r['seed']} (peak {r['peak_roll_rad']:.3f} rad)")
