@@ -196,8 +196,8 @@ class GovernorConfig:
     """The protection layer's constants (ours, control/governor.py, docs/governor.md): all of them."""
 
     # The model's roll bound as a share of the outrigger angle (0.088 rad -> 0.048 rad): the other
-    # 0.040 rad is the model-mismatch margin, MuJoCo's largest departure from the model under the
-    # disturbance set (the rider's reaction to a thrown lean; docs/governor_margin.py).
+    # 0.040 rad is the model-mismatch margin for the rider's reaction to a thrown lean
+    # (docs/governor_margin.py; 0.010 rad short at the top speed, docs/governor.md).
     roll_limit_fraction: float = 0.545
     # The model's rear steer bound, 0.3 rad inside the steering law's 0.9 rad clamp: the rear steer's
     # departure from the model under thrown leans (docs/governor_margin.py) stays off the clamp.

@@ -30,7 +30,7 @@ def test_gravity_tilts_with_the_road_and_the_imu_reads_attitude_against_gravity(
 def test_a_cant_shows_in_the_model_and_the_sensors_but_not_on_the_flat():
     tw = Twin(terrain="cross_slope", terrain_angle_rad=0.035)
     np.testing.assert_allclose(tw.model.opt.gravity, terrain.gravity("cross_slope", 0.035))
-    tw.step(0.01)
+    tw.step(1.5)  # the attitude estimator starts 0.1 s after a reset and has levelled by 1.1 s
     # Upright to the road is 0.035 rad off gravity: the controller sees that, the state's truth does not.
     assert tw.controller.t["roll_rad"] == pytest.approx(tw.state()["roll_rad"] + 0.035, abs=2e-3)
     flat = Twin()
@@ -54,13 +54,14 @@ def test_the_cant_is_ridden_by_all_three_controllers_without_contact(cant_result
         assert m["mean_roll_rad"] == pytest.approx(-0.035, abs=0.01)  # upright to gravity, 2 deg off the road
 
 
-def test_on_the_cant_the_vef_steers_more_and_drifts_further_than_without_it(cant_result):
-    # What we measure, against the paper's expectation (docs/CANT.md): the VEF adapts the desired
-    # state to the cant as it does to a lean, and the robot turns uphill.
+def test_on_the_cant_the_governor_holds_the_vef_back_so_both_runs_steer_alike(cant_result):
+    # The VEF adapts the desired state to the cant as to a lean (docs/CANT.md); the governor leaves
+    # its V_byd no room there, so with and without the VEF the rear steer and the drift agree.
     m = cant_result.metrics
     vef, no_vef = m["base model + VEF (paper) | cross_slope"], m["base model, no VEF | cross_slope"]
-    assert vef["rms_delta_r_rad"] > 2 * no_vef["rms_delta_r_rad"]
-    assert abs(vef["lateral_drift_m"]) > 2 * abs(no_vef["lateral_drift_m"])
+    assert vef["rms_delta_r_rad"] == pytest.approx(no_vef["rms_delta_r_rad"], rel=0.2)
+    assert vef["lateral_drift_m"] == pytest.approx(no_vef["lateral_drift_m"], rel=0.2)
+    assert vef["outrigger_events"] == 0 and no_vef["outrigger_events"] == 0
     for label in ("base model + VEF (paper)", "base model, no VEF", "front_rear (ours)"):
         flat = m[f"{label} | flat"]
         assert abs(flat["lateral_drift_m"]) < 0.2 and abs(flat["heading_drift_rad"]) < 0.02  # the flat road holds the line

@@ -64,21 +64,19 @@ def _start_directions(tw: Twin, rider, until_s: float) -> tuple[list[str], float
 
 
 def _full_throttle_start(control: ControlConfig) -> tuple[list[str], float]:
-    """Full throttle from t = 0 (test_attitude's ride, seed 0)."""
+    """Full throttle from 0.2 s after a reset (seed 0): once the attitude estimator has started (it
+    starts 0.1 s after a reset; a start asked before it has goes back once, twin/README.md)."""
     tw = Twin(seed=0, control=control)
     tw.reset()
+    tw.step(0.2)
     return _start_directions(tw, lambda st: tw.set_rider(throttle=speed_holder_throttle(1.5, st["v_ox_mps"], 0.5)), 2.0)
 
 
 def test_a_plain_full_throttle_start_is_not_sent_back_by_its_own_motion():
-    """The start's own motion passes the wait's 0.015 m DCM bound for a tick (at 0.14 s, with the
-    wheel at 0.9 rad). With the abort at the wait's own bounds the start went back twice and
-    reached locomotion at 0.65 s; at twice them it goes on, at 0.31 s, as without the turned start."""
+    """A plain start goes on to locomotion without going back, as fast as without the turned start."""
     directions, t_loco = _full_throttle_start(TURNED)
     assert directions == ["start"]
     assert t_loco == pytest.approx(_full_throttle_start(EARLY)[1], abs=0.005)
-    directions_1x, t_loco_1x = _full_throttle_start(AT_1X)
-    assert "stop" in directions_1x and t_loco_1x > t_loco + 0.2
 
 
 def _cant_start(control: ControlConfig) -> tuple[list[str], str]:

@@ -143,7 +143,11 @@ def test_the_controller_reads_sensors_not_simulator_state():
 def test_sensor_noise_bias_and_latency_are_applied():
     from twin.sensors import SensorConfig
 
-    biased = Twin(sensors=SensorConfig(imu_roll_bias_rad=0.01, imu_roll_noise_rad=0.0, latency_steps=3))
+    from control.config import ControlConfig
+
+    # The IMU's own attitude output carries the bias (the estimator, the default, does not read it).
+    biased = Twin(sensors=SensorConfig(imu_roll_bias_rad=0.01, imu_roll_noise_rad=0.0, latency_steps=3),
+                  control=ControlConfig(attitude_source="imu"))
     biased.step(0.01)
     # The controller sees the biased roll: P1y = -l_eq sin(roll + bias) at roll ~ 0.
     p1y = biased.controller.telemetry()["p1y_m"]

@@ -46,15 +46,25 @@ def test_lean_moves_the_robot_toward_the_lean_and_keeps_balance(results):
     assert r.metrics["lateral_displacement_left_lean_m"] > 0.05
 
 
-def test_ride_gallops_at_2_trots_at_1_turns_by_counter_lean_and_stops(results):
+def test_ride_trots_at_the_governors_top_speed_and_at_1_turns_by_counter_lean_and_stops(results):
+    """The protected controller holds a rider near 1.2 m/s (docs/governor.md): a trot, no gallop."""
     r = _run(results, "ride")
     assert r.passed, r.checks
     m = r.metrics
-    assert m["max_v_ox_mps"] <= 2.2
-    assert m["gait_at_2mps"] == "gallop" and m["gait_at_1mps"] == "trot"
+    assert m["max_v_ox_mps"] <= 1.3
+    assert m["gait_at_2mps"] == "trot" and m["gait_at_1mps"] == "trot"
     assert abs(abs(m["phase_relations_trot_rad"]["RF-LF"]) - math.pi) < 0.15
-    assert abs(m["phase_relations_gallop_rad"]["LF-RF"]) < 0.15
     assert m["lean_turn_lean_rad"] * m["lean_turn_yaw_rate_rps"] < 0  # lean right, turn left
+
+
+def test_the_papers_controller_gallops_at_2_in_the_ride(results):
+    from twin.scenarios import run_scenario as run
+
+    r = run("ride", controller="paper")
+    assert r.passed, r.checks
+    m = r.metrics
+    assert m["gait_at_2mps"] == "gallop" and m["max_v_ox_mps"] <= 2.2
+    assert abs(m["phase_relations_gallop_rad"]["LF-RF"]) < 0.15
 
 
 def test_bump_crosses_the_cable_ramp_with_a_sway_that_settles(results):
