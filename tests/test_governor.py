@@ -144,3 +144,16 @@ def test_the_protection_layer_has_at_most_fifteen_constants():
     import dataclasses
 
     assert len(dataclasses.fields(GovernorConfig)) <= 15
+
+
+def test_the_governors_sets_follow_live_gains_at_the_end_of_their_ramp():
+    from twin.twin import Twin
+
+    tw = Twin()
+    tw.step(0.2)
+    tw.set_gains(locomotion_poles=[-3.2, -5.0], envelope_margin=0.5)
+    tw.step(0.5)
+    assert tw.controller.governor.lambdas == (-4.0, -5.0)  # mid-ramp: the sets of the gains in effect before
+    tw.step(1.0)
+    assert tw.controller.governor.lambdas == (-3.2, -5.0)
+    assert tw.controller.governor.roll_limit_rad == pytest.approx(0.5 * G.outrigger_rad)
