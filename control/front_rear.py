@@ -12,7 +12,7 @@ gains). The front steer has its zero in the left half plane (-V_ox/L_r): with it
 action on P1y is possible, and the robot balances a lean as a bicycle does, upright and
 turning into it.
 
-The model (control/envelope.py's docstring; its delta_f terms are checked there against MuJoCo):
+The model (control/closed_loop.py's docstring, with the delta_f terms):
 
     P1y_dot     = W - (L_f/L) V_ry
     W_dot       = omega^2 P1y + (V_ox/L) V_ry - (V_ox^2/L) delta_f - (L_r/L) V_ox delta_f_dot + d

@@ -5,7 +5,7 @@ An engineer moves the poles and watches. Tunable, by the names the API uses:
     locomotion_poles  [lambda1, lambda2] of Eq. (K_P) (lambda3 = -omega stays)
     k_dob, k_vef      the observer and VEF gains of Eq. (V_by_DOB)
     standstill_pole   the DCM pole of Eq. (u_DCM): K_xi = omega (omega - pole)
-    envelope_margin   the roll budget as a fraction of the outrigger angle (control/envelope.py)
+    envelope_margin   the governor's roll bound as a fraction of the outrigger angle (control/governor.py)
 
 A request is checked before it takes effect: the closed loop of Eq. (state_eq_run) with Eq.
 (u_run), the gains of Eq. (K_P) and the VEF loop as implemented (envelope.closed_loop, with

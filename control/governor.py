@@ -104,8 +104,9 @@ def sample_times_s(cfg: GovernorConfig) -> np.ndarray:
 class Predictions(NamedTuple):
     """Stacked prediction rows of one speed, outputs scaled by their limits (|row| <= 1 is admissible).
 
-    Rows are [output 0 at every sample time, then at t = inf; output 1 ...; output 2 ...].
-    free: rows x 4 (per x0), ref: rows x 3 (per v), dist: rows (per d_c), tight: rows (D gamma, per D).
+    Rows are [output 0 at every sample time, then at t = inf; output 1 ...; output 2 ...], after a
+    leading speed axis. free: rows x 4 (per x0), ref: rows x 3 (per v), dist: rows (per d_c),
+    tight: rows (gamma, per unit of D).
     """
 
     free: np.ndarray
@@ -114,48 +115,60 @@ class Predictions(NamedTuple):
     tight: np.ndarray
 
 
-def predictions(omega_rps: float, v_ox_mps: float, l_m: float, l_f_m: float, l_eq_m: float, lambdas: tuple,
+def predictions(omega_rps: float, speeds_mps, l_m: float, l_f_m: float, l_eq_m: float, lambdas: tuple,
                 cfg: GovernorConfig, limits: np.ndarray) -> Predictions:
-    """The prediction rows of the module docstring at one speed, each output divided by its limit."""
-    a, b, bd, c, dv = running_model(omega_rps, v_ox_mps, l_m, l_f_m, *lambdas, cfg.steer_servo_s)
-    c = c.copy()
-    c[0] /= l_eq_m
+    """The prediction rows of the module docstring at each speed, each output divided by its limit.
+
+    All speeds are stepped together (stacked 4x4 products): rebuilding the sets for new gains takes
+    tens of milliseconds, between two balance ticks of a live twin. Arrays have a leading speed axis.
+    """
+    speeds = np.atleast_1d(np.asarray(speeds_mps, dtype=float))
+    models = [running_model(omega_rps, float(v), l_m, l_f_m, *lambdas, cfg.steer_servo_s) for v in speeds]
+    a = np.stack([m[0] for m in models])
+    b = np.stack([m[1] for m in models])
+    bd = np.stack([m[2] for m in models])
+    c = np.stack([m[3] for m in models])
+    dv = np.stack([m[4] for m in models])
+    c[:, 0] /= l_eq_m
     times = sample_times_s(cfg)
     h = 0.002  # integration step of gamma(t) (the servo's 0.03 s is the fastest time constant)
-    n = 4
+    k, n = len(speeds), 4
     # One exponential of the augmented matrix gives Phi(h) and the input integrals over h.
-    aug = np.zeros((n + 4, n + 4))
-    aug[:n, :n], aug[:n, n:n + 3], aug[:n, n + 3] = a * h, b * h, bd * h
-    e = expm(aug)
-    phi_h, gam_h = e[:n, :n], e[:n, n:]
+    aug = np.zeros((k, n + 4, n + 4))
+    aug[:, :n, :n], aug[:, :n, n:n + 3], aug[:, :n, n + 3] = a * h, b * h, bd * h
+    e = np.stack([expm(x) for x in aug])
+    phi_h, gam_h = e[:, :n, :n], e[:, :n, n:]
     steps = int(round(times[-1] / h))
-    phi, gam = np.eye(n), np.zeros((n, 4))
-    abs_int, prev_abs = np.zeros(N_OUT), np.abs(c @ bd)
+    phi, gam = np.repeat(np.eye(n)[None], k, axis=0), np.zeros((k, n, 4))
+    z = bd[..., None]  # Phi(t) B_d, for |C e^{A t} B_d|
+    prev_abs = np.abs(c @ z)[..., 0]
+    abs_int = np.zeros((k, N_OUT))
     wanted = {int(round(t / h)): i for i, t in enumerate(times)}
-    rows_free = np.zeros((N_OUT, len(times) + 1, n))
-    rows_ref = np.zeros((N_OUT, len(times) + 1, 3))
-    rows_dist = np.zeros((N_OUT, len(times) + 1))
-    rows_tight = np.zeros((N_OUT, len(times) + 1))
+    rows_free = np.zeros((k, N_OUT, len(times) + 1, n))
+    rows_ref = np.zeros((k, N_OUT, len(times) + 1, 3))
+    rows_dist = np.zeros((k, N_OUT, len(times) + 1))
+    rows_tight = np.zeros((k, N_OUT, len(times) + 1))
     for step in range(steps + 1):
         if step in wanted:
             i = wanted[step]
-            rows_free[:, i] = c @ phi
-            rows_ref[:, i] = c @ gam[:, :3] + dv
-            rows_dist[:, i] = c @ gam[:, 3]
-            rows_tight[:, i] = abs_int
+            rows_free[:, :, i] = c @ phi
+            rows_ref[:, :, i] = c @ gam[:, :, :3] + dv
+            rows_dist[:, :, i] = (c @ gam[:, :, 3:])[..., 0]
+            rows_tight[:, :, i] = abs_int
         gam = phi_h @ gam + gam_h
         phi = phi_h @ phi
-        now_abs = np.abs(c @ phi @ bd)  # |C e^{A t} B_d| at the new step (trapezoid)
+        z = phi_h @ z
+        now_abs = np.abs(c @ z)[..., 0]  # |C e^{A t} B_d| at the new step (trapezoid)
         abs_int = abs_int + 0.5 * h * (prev_abs + now_abs)
         prev_abs = now_abs
     # The steady state (t = inf) and gamma(inf): by the horizon the loop has settled (docs/governor.md).
-    xs = -np.linalg.solve(a, np.column_stack([b, bd]))
-    rows_ref[:, -1] = c @ xs[:, :3] + dv
-    rows_dist[:, -1] = c @ xs[:, 3]
-    rows_tight[:, -1] = abs_int
-    scale = 1.0 / limits[:, None]
-    return Predictions((rows_free * scale[..., None]).reshape(-1, n), (rows_ref * scale[..., None]).reshape(-1, 3),
-                       (rows_dist * scale).reshape(-1), (rows_tight * scale).reshape(-1))
+    xs = -np.linalg.solve(a, np.concatenate([b, bd[..., None]], axis=2))
+    rows_ref[:, :, -1] = c @ xs[:, :, :3] + dv
+    rows_dist[:, :, -1] = (c @ xs[:, :, 3:])[..., 0]
+    rows_tight[:, :, -1] = abs_int
+    scale = (1.0 / limits)[None, :, None]
+    return Predictions((rows_free * scale[..., None]).reshape(k, -1, n), (rows_ref * scale[..., None]).reshape(k, -1, 3),
+                       (rows_dist * scale).reshape(k, -1), (rows_tight * scale).reshape(k, -1))
 
 
 def largest_step(base: np.ndarray, slope: np.ndarray, room: np.ndarray) -> float:
@@ -226,11 +239,9 @@ class Governor:
         self.p1y_limit_m = self.l_eq * math.sin(roll_limit_rad)
         c = self.cfg
         limits = np.array([roll_limit_rad, math.tan(c.rear_steer_limit_rad), c.rear_steer_rate_share * self.rear_steer_rate_max_rps])
-        preds = [predictions(self.omega, float(v), self.l, self.l_f, self.l_eq, self.lambdas, c, limits) for v in self.speeds_mps]
-        self.free = np.stack([p.free for p in preds])  # (speeds, rows, 4)
-        self.ref = np.stack([p.ref for p in preds])  # (speeds, rows, 3)
-        self.dist = np.stack([p.dist for p in preds])  # (speeds, rows)
-        self.room = 1.0 - self.lean_set_d_mps2 * np.stack([p.tight for p in preds])  # (speeds, rows)
+        p = predictions(self.omega, self.speeds_mps, self.l, self.l_f, self.l_eq, self.lambdas, c, limits)
+        self.free, self.ref, self.dist = p.free, p.ref, p.dist  # (speeds, rows, 4), (speeds, rows, 3), (speeds, rows)
+        self.room = 1.0 - self.lean_set_d_mps2 * p.tight  # (speeds, rows)
         n = self.free.shape[1] // N_OUT
         lo = [max(0, k - 1) for k in range(len(self.speeds_mps))]
         self.pair_free = np.concatenate([self.free[lo], self.free], axis=1)
