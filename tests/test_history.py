@@ -59,7 +59,7 @@ def test_dragging_the_timeline_back_5_s_shows_that_moment_and_live_returns(servi
         pg.set_viewport_size({"width": 1440, "height": 1100})
         pg.goto(service.base + "/?view=0")
         pg.wait_for_selector("#online.on", timeout=20000)
-        service.stream("/api/rider", {"throttle": 0.6}, 6.0)  # speeding up: 5 s ago it was slower
+        service.stream("/api/rider", {"throttle": 0.3}, 6.0)  # speeding up gently (below the governor's top speed): 5 s ago it was slower
         service.stream("/api/rider", {"throttle": 0.0}, 1.0)
         pg.wait_for_function("parseFloat(document.getElementById('timeline').max) > 6", timeout=5000)
         t_now = float(pg.get_attribute("#timeline", "max"))
