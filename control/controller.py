@@ -222,9 +222,13 @@ class Controller:
         g = self.geometry
         self.k_xi = standstill.k_xi_for_dcm_pole(g.omega_rps, gains.standstill_pole)
         self.lambdas = gains.locomotion_poles
-        # The governor's sets are rebuilt for the gains a ramp ends at, not for every step of it.
-        if self.governor is not None and (gains == self.gain_schedule.target or self._applied_gains is None):
-            self.governor.set_gains(gains.locomotion_poles, gains.envelope_margin * g.outrigger_rad)
+        # The governor's sets are rebuilt for the gains a ramp ends at (not for every step of it), and
+        # only when they differ from those it was built for (not at construction: it was just built).
+        roll_limit = gains.envelope_margin * g.outrigger_rad
+        gov = self.governor
+        if (gov is not None and gains == self.gain_schedule.target
+                and (tuple(gains.locomotion_poles) != gov.lambdas or roll_limit != gov.roll_limit_rad)):
+            gov.set_gains(gains.locomotion_poles, roll_limit)
         self.vef.k_dob_per_s, self.vef.k_vef_per_s = gains.k_dob, gains.k_vef
         self._applied_gains = gains
 

@@ -51,7 +51,6 @@ from control.config import GovernorConfig
 from control.locomotion import running_gains
 
 N_OUT = 3  # roll, tan(delta_r), delta_r_dot
-OUTPUTS = ("roll", "rear_steer", "rear_steer_rate")
 # A reference is reported limited when it is this far short of its request (rad, m, m/s): below, sensor noise.
 LIMITED_TOLERANCE = (0.005, 0.001, 0.005)
 

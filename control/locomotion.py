@@ -96,20 +96,6 @@ def clamp_drive_torque(u_mps2: float, delta_r_rad: float, m_y_r_kgm: float, late
     return m_y_r_kgm * u_mps2 / s
 
 
-def clamp_drive_weight(v_ox_mps: float, full_below_mps: float, none_above_mps: float) -> float:
-    """How much of the drive clamp_drive_torque takes, 1 -> 0 as V_ox rises through the band (ours).
-
-    Driving changes V_ox with V_ry, and with it the centripetal term (V_ox/L) V_ry of
-    Eq. (state_eq_run), which grows as V_ox^2: at a crawl the drive moves the support sideways
-    almost as the steer would; faster, the turn it tightens throws the body over (campaign).
-    """
-    if v_ox_mps <= full_below_mps:
-        return 1.0
-    if v_ox_mps >= none_above_mps:
-        return 0.0
-    return (none_above_mps - v_ox_mps) / (none_above_mps - full_below_mps)
-
-
 def steering_rate(
     u_mps2: float,
     r_r_m: float,
