@@ -187,6 +187,13 @@ def excess(base: np.ndarray, room: np.ndarray) -> float:
     return float(np.max(np.abs(base) - room))
 
 
+def violation(base: np.ndarray, room: np.ndarray) -> float:
+    """The sum of every row's excess over its room (0: admissible). Outside the set the worst row is
+    often the present one (t = 0), which no reference moves; the sum still sees the rows a move
+    brings back in, so a reference is not held for want of a change in the worst row."""
+    return float(np.sum(np.maximum(np.abs(base) - room, 0.0)))
+
+
 @dataclasses.dataclass
 class GovernorStatus:
     """What the governor did this tick (published in the state as `envelope`)."""
@@ -343,13 +350,14 @@ class Governor:
 
     def _least_excess(self, base, col, room, vj, rj) -> float:
         """Outside the set: hold the reference, or take it toward 0 (toward the request only where that
-        is toward 0 too), whichever least violates the set. Never a larger reference outside it."""
-        best, best_v = excess(base, room), vj
+        is toward 0 too), whichever least violates the set, summed over the rows (violation). Never a
+        larger reference outside it."""
+        best, best_v = violation(base, room), vj
         cands = [0.5 * vj, 0.0]
         if abs(rj) < abs(vj) and rj * vj >= 0.0:
             cands.append(rj)
         for cand in cands:
-            e = excess(base + col * (cand - vj), room)
+            e = violation(base + col * (cand - vj), room)
             if e < best - 1e-9:
                 best, best_v = e, cand
         return best_v

@@ -157,3 +157,20 @@ def test_the_governors_sets_follow_live_gains_at_the_end_of_their_ramp():
     tw.step(1.0)
     assert tw.controller.governor.lambdas == (-3.2, -5.0)
     assert tw.controller.governor.roll_limit_rad == pytest.approx(0.5 * G.outrigger_rad)
+
+
+def test_outside_the_set_a_request_back_toward_zero_is_taken():
+    """Riderless in a crawl turn the present rear steer is past its bound: the worst row is the present
+    one, which no reference moves. The remote's lean let go (P1yd back to 0) must still be taken, not
+    held for want of a change in that row (riderless rides touched in a crawl with the lean held)."""
+    gov = governor(rider=False)
+    gov.reset()
+    v_mps = 0.5
+    # A crawl in a full-steer turn (taken from such a ride): rear steer at the clamp, V_ry = 0.6 m/s.
+    x0 = np.array([-0.018, 0.36, 0.60, 0.3])
+    gov.d_slow_mps2 = 0.033
+    gov.v_applied = np.array([0.3, 0.033, 0.0])
+    gov.step(v_mps, x0, np.array([0.3, 0.0, 0.0]), C.governor.period_s)
+    assert not gov.status.admissible
+    assert abs(gov.v_applied[1]) <= 0.5 * 0.033 + 1e-9  # at least half-way back (held at 0.033 by the worst row)
+    assert gov.v_applied[0] == pytest.approx(0.3)  # the steer asked for is not a move toward 0: not taken over
