@@ -18,8 +18,13 @@ def main(argv: list[str] | None = None) -> int:
         from twin.campaign.cli import main as campaign_main
 
         return campaign_main(argv)
+    if argv[:1] == ["course"]:  # twin-scenario course NAME: a model rider's lap (twin/courses/cli.py)
+        from twin.courses.cli import main as course_main
+
+        return course_main(argv[1:])
     parser = argparse.ArgumentParser(prog="twin-scenario", description=__doc__ + "\n\n`twin-scenario replay TRACE [--fields ...]` "
-                                     "re-simulates an input trace or a recording (.mcap) exactly.")
+                                     "re-simulates an input trace or a recording (.mcap) exactly; `twin-scenario course NAME` rides a "
+                                     "course with a model rider (twin/courses/).")
     parser.add_argument("name", choices=sorted(SCENARIOS) + ["all"])
     parser.add_argument("--out", type=Path, default=Path("scenario-output"), help="folder for the PNG plots")
     parser.add_argument("--seed", type=int, default=0)
