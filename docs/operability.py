@@ -55,6 +55,26 @@ def table(laps: list[dict]) -> str:
     return "\n".join(rows)
 
 
+def model_riders(laps: list[dict]) -> dict:
+    """Per course and controller: riders, laps completed, and the completed laps' median and p10-p90 time."""
+    out: dict = {}
+    for lap in laps:
+        key = lap["controller"] + ("/" + lap["law"] if lap["law"] != "paper" else "")
+        out.setdefault(lap["course"], {}).setdefault(key, []).append(lap)
+    figures = {}
+    for course, by_ctl in out.items():
+        figures[course] = {}
+        for key, sel in by_ctl.items():
+            times = [lap["lap_time_s"] for lap in sel if lap["completed"]]
+            figures[course][key] = {
+                "riders": len(sel), "completed": len(times),
+                "median_lap_s": round(float(np.median(times)), 1) if times else None,
+                "p10_lap_s": round(float(np.percentile(times, 10)), 1) if times else None,
+                "p90_lap_s": round(float(np.percentile(times, 90)), 1) if times else None,
+            }
+    return figures
+
+
 def figure(laps: list[dict], out: Path) -> None:
     import matplotlib
 
@@ -100,6 +120,9 @@ def main() -> int:
     ap.add_argument("--controllers", default="protected,paper")
     ap.add_argument("--workers", type=int, default=os.cpu_count() or 1)
     ap.add_argument("--out", type=Path, default=HERE)
+    ap.add_argument("--model-riders", type=Path, default=None,
+                    help="the figures the dashboard compares a lap with (default OUT/model_riders.json; "
+                         "the repository's: twin/courses/model_riders.json)")
     args = ap.parse_args()
     jobs = []
     for ctl in args.controllers.split(","):
@@ -113,6 +136,7 @@ def main() -> int:
         for lap in laps:
             f.write(json.dumps({k: v for k, v in lap.items() if k != "path"}) + "\n")
     figure(laps, args.out / "operability_paths.png")
+    (args.model_riders or args.out / "model_riders.json").write_text(json.dumps(model_riders(laps), indent=1) + "\n")
     print(table(laps))
     return 0
 

@@ -20,7 +20,7 @@ from pydantic import BaseModel, Field
 from server.bridge import ZenohBridge
 from server.recorder import Recorder, window_mcap
 from server.guard import LOOPBACK_NAMES, RATE_PER_S, LoopbackGuard
-from twin.commands import EmptyCommand, GainsCommand, PushCommand, RemoteCommand, ResetCommand, RiderCommand, SupportCommand, error_text
+from twin.commands import CourseStart, EmptyCommand, GainsCommand, PushCommand, RemoteCommand, ResetCommand, RiderCommand, SupportCommand, error_text
 from control.config import DriveConfig, GaitConfig
 from twin.contract import state_schema
 from twin.limits import LEAN_RANGE_RAD, P1YD_RANGE_M, PUSH_DURATION_RANGE_S, PUSH_FORCE_MAX_N, UNIT_RANGE, WATCHDOG_S
@@ -123,6 +123,25 @@ class Limits(BaseModel):
     watchdog_s: float = WATCHDOG_S
     gait_threshold_mps: float = Field(GaitConfig().v_th_mps, description="Table II's v_th: trot below, gallop above")
     remote_speed_max_mps: float = Field(DriveConfig().remote_speed_max_mps, description="the remote's throttle 1.0")
+
+
+class CourseList(BaseModel):
+    courses: list[dict] = Field(description="twin/courses/*.json with `model_rider`: per controller the model riders' "
+                                            "completion and median lap time (docs/OPERABILITY.md)")
+
+
+MODEL_RIDERS_FILE = Path(__file__).resolve().parents[1] / "twin" / "courses" / "model_riders.json"
+
+
+def courses_with_model_riders() -> list[dict]:
+    """The course files, each with the model riders' figures from docs/operability.py (none if not measured)."""
+    from twin.courses import COURSES, load
+
+    try:
+        figures = json.loads(MODEL_RIDERS_FILE.read_text())
+    except (OSError, ValueError):
+        figures = {}
+    return [{**load(name).to_dict(), "model_rider": figures.get(name, {})} for name in COURSES]
 
 
 def create_app(bridge: ZenohBridge, token: str | None = None, host: str | None = None,
@@ -253,6 +272,34 @@ def create_app(bridge: ZenohBridge, token: str | None = None, host: str | None =
         """Support posture (limbs to the ground) for mounting and dismounting, at standstill."""
         require_online()
         return _send(topics.cmd_sim, {"action": "support", "enabled": cmd.enabled})
+
+    # -- courses (twin/courses/): the geometry, a lap started or stopped, its score ---------
+    course_docs = courses_with_model_riders()
+
+    @app.get("/api/courses", response_model=CourseList, tags=["courses"], dependencies=guarded, responses=_GUARD)
+    def courses() -> CourseList:
+        """Every course: cones, gates, finish, bounds, stop box, the racing line, and the model riders' figures
+        (docs/OPERABILITY.md)."""
+        return CourseList(courses=course_docs)
+
+    @app.get("/api/course", tags=["courses"], dependencies=guarded, responses=_GUARD)
+    def course_status() -> dict:
+        """The lap in progress or last finished (as on `koraidon/course`), or {"active": false} without one."""
+        return bridge.course() or {"schema": 1, "active": False, "course": None}
+
+    @app.post("/api/course", response_model=Accepted, tags=["courses"], dependencies=guarded, responses=_COMMAND)
+    def course_start(cmd: CourseStart) -> Accepted:
+        """Start a lap: the robot is reset to the course's start line and the lap timer runs from then."""
+        state = require_online()
+        if not state["rider"]["present"]:
+            raise HTTPException(409, "the courses are ridden with a rider: reset with a rider first")
+        return _send(topics.cmd_course, {"action": "start", "name": cmd.name})
+
+    @app.post("/api/course/stop", response_model=Accepted, tags=["courses"], dependencies=guarded, responses=_WRITE)
+    def course_stop(cmd: EmptyCommand) -> Accepted:
+        """Leave course mode (body `{}`): the robot stays where it is."""
+        require_online()
+        return _send(topics.cmd_course, {"action": "stop"})
 
     @app.websocket("/ws/state")
     async def ws_state(ws: WebSocket, rate_hz: float = 30.0, token_q: Optional[str] = Query(None, alias="token")):

@@ -29,6 +29,7 @@ class ZenohBridge:
         self.events: collections.deque = collections.deque(maxlen=500)
         self._event_seq = 0
         self._viewer_url: str | None = None
+        self._course: dict | None = None  # the latest on `koraidon/course` (twin/courses/score.py)
         self._subs: list = []
         self.history = History()  # the last 10 minutes at full rate (server/history.py)
         self.state_listeners: list = []  # (raw bytes) -> None, on Zenoh's thread: store or forward only
@@ -40,6 +41,7 @@ class ZenohBridge:
         self._subs = [
             session.declare_subscriber(self.topics.state, self._on_state),
             session.declare_subscriber(self.topics.events, self._on_event),
+            session.declare_subscriber(self.topics.course, self._on_course),
             lv.declare_subscriber(self.topics.alive_twin, self._on_alive, history=True),
             lv.declare_subscriber(self.topics.alive_viewer, self._on_viewer_alive, history=True),
         ]
@@ -73,6 +75,19 @@ class ZenohBridge:
             self._event_seq += 1
             ev["event_seq"] = self._event_seq
             self.events.append(ev)
+
+    def _on_course(self, sample) -> None:
+        try:
+            doc = json.loads(sample.payload.to_bytes())
+        except ValueError:
+            return
+        if isinstance(doc, dict):
+            with self._lock:
+                self._course = doc
+
+    def course(self) -> dict | None:
+        with self._lock:
+            return None if self._course is None else dict(self._course)
 
     def _on_alive(self, sample) -> None:
         with self._lock:

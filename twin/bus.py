@@ -48,6 +48,16 @@ class Topics:
         return f"{self.prefix}/cmd/gains"
 
     @property
+    def cmd_course(self) -> str:
+        """Start a lap of a course (twin/courses/), or stop it."""
+        return f"{self.prefix}/cmd/course"
+
+    @property
+    def course(self) -> str:
+        """The lap in progress: its score at 10 Hz and at every gate, cone and finish (twin/courses/score.py)."""
+        return f"{self.prefix}/course"
+
+    @property
     def gains(self) -> str:
         """Queryable: a gains request answered with the gains or the reason they were refused."""
         return f"{self.prefix}/gains"

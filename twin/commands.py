@@ -9,7 +9,9 @@ from __future__ import annotations
 
 from typing import Annotated, Literal, Optional
 
-from pydantic import BaseModel, BeforeValidator, ConfigDict, Field, StrictBool
+from pydantic import BaseModel, BeforeValidator, ConfigDict, Field, StrictBool, model_validator
+
+from twin.courses import COURSES
 
 from twin.limits import finite_number
 from twin.limits import LEAN_RANGE_RAD, P1YD_RANGE_M, PUSH_DURATION_RANGE_S, PUSH_FORCE_MAX_N, UNIT_RANGE
@@ -34,6 +36,7 @@ def _not_bool(value):
     if isinstance(value, bool):  # True == 1 in Python: a lax Literal[1] took `"schema": true`
         raise ValueError("must be the integer 1, not a boolean")
     return value
+
 
 
 class _Command(BaseModel):
@@ -125,3 +128,23 @@ def error_text(exc: Exception) -> str:
             parts.append(f"{loc}: {e.get('msg')}" if loc else str(e.get("msg")))
         return "; ".join(parts)
     return str(exc)
+
+
+class CourseCommand(_Command):
+    """koraidon/cmd/course: start a lap of a course (the robot is reset to its start line), or stop it."""
+
+    action: Literal["start", "stop"]
+    name: Optional[Literal[COURSES]] = Field(
+        default=None, description="the course to start (twin/courses/); none for stop")
+
+    @model_validator(mode="after")
+    def _name_to_start(self):
+        if self.action == "start" and self.name is None:
+            raise ValueError("a course name is needed to start")
+        return self
+
+
+class CourseStart(_Command):
+    """POST /api/course: the course to ride; the robot is reset to its start line."""
+
+    name: Literal[COURSES] = Field(description="one of the courses of twin/courses/")

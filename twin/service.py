@@ -31,7 +31,9 @@ from pydantic import ValidationError
 from twin.bus import DEFAULT_ENDPOINT, DEFAULT_PREFIX, STATE_RATE_HZ, Topics, encode, zenoh_config
 from twin.campaign.trace import TICK_S, InputTrace, Plant
 from twin.contract import state_schema
-from twin.commands import SCHEMA_VERSION, GainsCommand, RemoteCommand, RiderCommand, SimCommand, error_text
+from twin.commands import SCHEMA_VERSION, CourseCommand, GainsCommand, RemoteCommand, RiderCommand, SimCommand, error_text
+from twin.courses import load as load_course
+from twin.courses.score import LapScorer, footprint_m
 from control.gains import check_stable
 from control.watchdog import DeadMan
 from twin.limits import COMMAND_MAX_BYTES, WATCHDOG_S
@@ -121,6 +123,7 @@ class TwinService:
         self._gains_queryable = self.session.declare_queryable(self.topics.gains, self._on_gains_query)
         self._trace_queryable = self.session.declare_queryable(self.topics.trace, self._on_trace_query)
         self._pub_accepted = self.session.declare_publisher(self.topics.accepted)
+        self._pub_course = self.session.declare_publisher(self.topics.course)
         self._token = self.session.liveliness().declare_token(self.topics.alive_twin)
         self.stats = {"published": 0, "late_ticks": 0, "rejected": 0, "rtf": 0.0, "superseded": 0, "dropped_keys": 0}
 
@@ -144,6 +147,8 @@ class TwinService:
             sched = self.twin.controller.gain_schedule
             sched.start = sched.target = sched.current = old.controller.gain_schedule.target
         self._model_payload = encode(export_model(self.twin.model))
+        self.footprint = footprint_m(self.twin.model)  # the course scorer's outline of the robot
+        self._end_lap("a new plant")
 
     # -- Zenoh callbacks: never block, never call Zenoh (shared/notes/PITFALLS.md) ----------
     def _on_command(self, sample) -> None:
@@ -249,6 +254,8 @@ class TwinService:
                 self.deadman.heard("remote", active, received)
             elif key == self.topics.cmd_sim:
                 self._sim(SimCommand.model_validate(data), source)
+            elif key == self.topics.cmd_course:
+                self._course(CourseCommand.model_validate(data), source)
             elif key == self.topics.cmd_gains:
                 changes = None if data == {"reset": True} else GainsCommand.model_validate(data).changes()
                 gains = self.twin.reset_gains() if changes is None else self.twin.set_gains(**changes)
@@ -261,8 +268,50 @@ class TwinService:
         except ValueError as exc:
             return self._reject(key, str(exc))
 
+    # -- courses (twin/courses/) --------------------------------------------------------------
+    def _course(self, cmd: CourseCommand, source: str) -> None:
+        """Start a lap (the robot reset to the start line, the scorer from now) or stop it."""
+        if cmd.action == "stop":
+            self._end_lap("stopped")
+            return
+        course = load_course(cmd.name)
+        self.twin.reset()
+        self._applied("reset", {}, source)
+        self.deadman.reset()
+        self.lap = LapScorer(course, self.footprint, t0_s=float(self.twin.time_s))
+        self._course_published = -1.0
+        self.event("course_start", course=course.name)
+        self._publish_course()
+
+    def _end_lap(self, why: str) -> None:
+        """No lap any more (stopped, a reset, a new plant): said once on the course topic."""
+        if getattr(self, "lap", None) is not None:
+            name = self.lap.course.name
+            self.lap = None
+            self.event("course_stop", course=name, reason=why)
+            self._pub_course.put(encode({"schema": SCHEMA_VERSION, "active": False, "course": None, "reason": why}))
+        self.lap = None
+
+    def _score_lap(self, state: dict) -> None:
+        """The lap's scorer on this tick's truth; its events on `events`, its score on `course`."""
+        if self.lap is None:
+            return
+        pos = state["base"]["pos_m"]
+        events = self.lap.update(float(state["t"]), pos[0], pos[1], state["yaw_rad"], state["v_ox_mps"])
+        for ev in events:
+            kind = ev.pop("type")
+            self.event(kind, course=self.lap.course.name, **ev)
+        if events or state["t"] - self._course_published >= 0.1:
+            self._publish_course()
+
+    def _publish_course(self) -> None:
+        self._course_published = float(self.twin.time_s)
+        self._pub_course.put(encode({"schema": SCHEMA_VERSION, "active": not self.lap.over, "t": float(self.twin.time_s),
+                                     **self.lap.result()}))
+
     def _sim(self, cmd: SimCommand, source: str = "zenoh") -> None:
         if cmd.action == "reset":
+            self._end_lap("reset")
             if cmd.rider is not None and cmd.rider != self.twin.rider_present:
                 self._build_twin(cmd.rider)  # a new plant: a new input trace
             else:
@@ -340,6 +389,7 @@ class TwinService:
                 state = self.twin.step(self.dt_s)
                 self.tick += 1
                 self._brake_to_stop(state)
+                self._score_lap(state)
             else:
                 state = self.twin.state()
             for ev in self.twin.drain_events():
@@ -363,7 +413,7 @@ class TwinService:
 
     def close(self) -> None:
         for handle in (self._token, self._queryable, self._schema_queryable, self._gains_queryable, self._trace_queryable,
-                       self._pub_accepted, self._sub, self._pub_state, self._pub_events):
+                       self._pub_accepted, self._pub_course, self._sub, self._pub_state, self._pub_events):
             try:
                 handle.undeclare()
             except Exception:  # already gone at interpreter exit

@@ -21,6 +21,9 @@ import viser
 import zenoh
 
 from twin.bus import DEFAULT_ENDPOINT, DEFAULT_PREFIX, BackgroundSession, Topics, encode, zenoh_config
+from twin.courses import COURSES
+from twin.courses import load as load_course
+from web_panels.course_scene import CourseScene
 from web_panels.scene import RobotScene, phase_dials_svg
 from server.guard import is_loopback
 from web_panels.view_guard import guarded_serve
@@ -56,6 +59,9 @@ class Viewer:
         self._camera_offsets: dict = {}
         self.stop_event = threading.Event()
         self._handles: list = []
+        self._course_msg: dict | None = None
+        self.course_scene: CourseScene | None = None
+        self._course_builds = 0
         self._bg = BackgroundSession(zenoh_config(connect=[endpoint]), self._declare)
         self._build_gui()
         self.server.scene.set_up_direction("+z")
@@ -67,6 +73,7 @@ class Viewer:
         self._handles = [
             session.declare_subscriber(self.topics.state, self._on_state),
             session.declare_subscriber(self.topics.events, self._on_event),
+            session.declare_subscriber(self.topics.course, self._on_course),
             lv.declare_subscriber(self.topics.alive_twin, self._on_alive, history=True),
             lv.declare_token(self.topics.alive_viewer),
             session.declare_queryable(self.topics.viewer_info, self._on_info),
@@ -90,6 +97,39 @@ class Viewer:
         if ev.get("type") in ("reset", "started"):
             self._model_stale = True  # the rider may have been switched
 
+    def _on_course(self, sample) -> None:
+        try:
+            doc = json.loads(sample.payload.to_bytes())
+        except ValueError:
+            return
+        if isinstance(doc, dict):
+            with self._lock:
+                self._course_msg = doc
+
+    def _show_course(self) -> None:
+        """The course of the lap on `koraidon/course` drawn on the ground (web_panels/course_scene.py)."""
+        with self._lock:
+            doc = self._course_msg
+        name = doc.get("course") if doc else None
+        if name not in COURSES:
+            name = None
+        if name != (self.course_scene.course.name if self.course_scene else None):
+            with self.server.atomic():
+                if self.course_scene is not None:
+                    self.course_scene.remove()
+                self.course_scene = None
+                if name is not None:
+                    self._course_builds += 1
+                    self.course_scene = CourseScene(self.server, load_course(name), root=f"/course{self._course_builds}")
+        if self.course_scene is not None:
+            self.course_scene.mark_passed(int(doc.get("gates_passed", 0)))
+            lap = doc.get("lap_time_s") if doc.get("finished") else doc.get("lap_t_s", 0.0)
+            done = " · **finished**" if doc.get("finished") else ""
+            self.course_panel.content = (f"**{self.course_scene.course.title}** · lap {lap:.1f} s · gates "
+                                         f"{doc.get('gates_passed', 0)}/{doc.get('gates_total', 0)} · cones {doc.get('cones_touched', 0)}{done}")
+        else:
+            self.course_panel.content = "No course: pick one in the dashboard."
+
     def _on_alive(self, sample) -> None:
         alive = sample.kind == zenoh.SampleKind.PUT
         self._alive = alive
@@ -110,6 +150,8 @@ class Viewer:
             self.status = gui.add_markdown("")
             self.roll_bar = gui.add_progress_bar(0.0, color="green")
             self.dials = gui.add_html("")
+        with gui.add_folder("Course"):
+            self.course_panel = gui.add_markdown("No course: pick one in the dashboard.")
         with gui.add_folder("View and simulation"):
             self.follow = gui.add_checkbox("Follow the robot", initial_value=True, hint="Untick to orbit and zoom freely")
             reset_view = gui.add_button("Reset view")
@@ -205,6 +247,7 @@ class Viewer:
                     next_trail = t + 0.2
             if state is not None and t >= next_panel and not stale:
                 self._panel(state, online)
+                self._show_course()
                 next_panel = t + 1.0 / PANEL_HZ
             if t - fps_t0 >= 1.0:
                 self.fps = fps_n / (t - fps_t0)

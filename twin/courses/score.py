@@ -109,6 +109,7 @@ class LapScorer:
         self.stopped_in_box = False
         self._still_s = 0.0
         self._last: tuple[float, float] | None = None
+        self.position = (0.0, 0.0)
         self.path: list[tuple[float, float]] = []
 
     @property
@@ -140,6 +141,7 @@ class LapScorer:
             if c.finish is not None and crosses(self._last, here, c.finish):
                 self._finish(lap_t, events)
         self._last = here
+        self.position = here
         for i, cone in enumerate(c.cones):
             touching = self.footprint.distance_m(x_m, y_m, yaw_rad, cone.x_m, cone.y_m) < cone.r_m
             if touching and i not in self._touching:
@@ -177,7 +179,7 @@ class LapScorer:
 
     def result(self) -> dict:
         box = self.course.stop_box
-        last = self.path[-1] if self.path else (0.0, 0.0)
+        last = self.position
         return {
             "course": self.course.name,
             "lap_t_s": round(self.t_s - self.t0_s, 3),

@@ -127,6 +127,7 @@ const KEYMAP = { ArrowUp: "up", w: "up", W: "up", ArrowDown: "down", s: "down", 
   ArrowLeft: "left", a: "left", A: "left", ArrowRight: "right", d: "right", D: "right", q: "leanL", Q: "leanL", e: "leanR", E: "leanR" };
 document.addEventListener("keydown", (e) => {
   if (e.target.tagName === "INPUT" && e.target.type !== "range") return;
+  if (e.target.tagName === "SELECT") return;  // the course picker takes its own arrow keys
   const k = KEYMAP[e.key];
   if (k) { keys.add(k); e.preventDefault(); }
 });
@@ -270,6 +271,83 @@ $("gains-form").addEventListener("submit", async (e) => {
 });
 // Defaults: the form refills from the state once the 1 s ramp is over.
 $("gains-reset").onclick = async () => { if (await post("/api/gains/reset", {})) setTimeout(() => { gainsShown = null; }, 1200); };
+
+// ---- courses (GET /api/courses, POST /api/course, GET /api/course) --------------------------
+// The twin scores the lap from the truth (twin/courses/score.py); this page shows it, keeps a
+// best time per course in this browser, and compares a finished lap with the model riders.
+const course = { docs: {}, shownFinish: null };
+const BEST_KEY = (name) => `koraidon-best-${name}`;
+async function loadCourses() {
+  try {
+    const r = await fetch("/api/courses", { headers: authHeaders() });
+    if (!r.ok) { setTimeout(loadCourses, 1000); return; }
+    for (const c of (await r.json()).courses) course.docs[c.name] = c;
+    showCourseAbout();
+  } catch (_) { setTimeout(loadCourses, 1000); }
+}
+loadCourses();
+function modelFigure(name) {
+  const fig = (course.docs[name] || {}).model_rider || {};
+  const ctl = ui.latest ? ui.latest.controller : "protected";
+  return fig[ctl] || null;
+}
+function showCourseAbout() {
+  const name = $("course-pick").value, doc = course.docs[name];
+  $("course-about").textContent = doc ? doc.description
+    : "Pick a course and press Start: the robot goes back to the start line and the lap timer runs. The course is drawn in the 3D view.";
+  const best = name ? localStorage.getItem(BEST_KEY(name)) : null;
+  $("lap-best").textContent = best ? `${parseFloat(best).toFixed(1)} s` : "–";
+  const m = name ? modelFigure(name) : null;
+  $("lap-model").textContent = m && m.median_lap_s !== null ? `${m.median_lap_s.toFixed(1)} s median (${m.completed}/${m.riders} finish)` : "–";
+}
+$("course-pick").addEventListener("change", showCourseAbout);
+$("course-start").onclick = async () => {
+  const name = $("course-pick").value;
+  if (!name) { showError("Pick a course first (the list left of Start)."); $("course-pick").focus(); return; }
+  if (await post("/api/course", { name })) {
+    course.shownFinish = null;
+    $("lap-summary").hidden = true;
+    $("joystick").focus();  // the arrow keys drive from here
+  }
+};
+$("course-stop").onclick = () => post("/api/course/stop", {});
+function showLap(st) {
+  if (!st || !st.course) {
+    for (const id of ["lap-time", "lap-gates", "lap-cones", "lap-off"]) $(id).textContent = "–";
+    return;
+  }
+  const t = st.finished ? st.lap_time_s : st.lap_t_s;
+  $("lap-time").textContent = `${t.toFixed(1)} s${st.finished ? " (finished)" : st.abandoned ? " (over time)" : ""}`;
+  $("lap-gates").textContent = `${st.gates_passed}/${st.gates_total}${st.gates_missed ? ` · ${st.gates_missed} missed` : ""}`;
+  $("lap-cones").textContent = `${st.cones_touched}`;
+  $("lap-off").textContent = `${st.off_course_s.toFixed(1)} s`;
+  const key = `${st.course}@${st.lap_time_s}`;
+  if (st.finished && course.shownFinish !== key) {
+    course.shownFinish = key;
+    const title = (course.docs[st.course] || {}).title || st.course;
+    const prev = parseFloat(localStorage.getItem(BEST_KEY(st.course)));
+    const best = st.completed && (isNaN(prev) || st.lap_time_s < prev);
+    if (best) localStorage.setItem(BEST_KEY(st.course), String(st.lap_time_s));
+    const m = modelFigure(st.course);
+    const parts = [`${title}: ${st.completed ? "finished" : "over the line, not clean"} in ${st.lap_time_s.toFixed(1)} s`,
+      `${st.gates_passed}/${st.gates_total} gates`, `${st.cones_touched} cone${st.cones_touched === 1 ? "" : "s"} touched`];
+    if (st.off_course_s > 0) parts.push(`${st.off_course_s.toFixed(1)} s off course`);
+    if (st.stopped_in_box !== null) parts.push(st.stopped_in_box ? `stopped in the box (${st.stop_error_m.toFixed(2)} m from its centre)` : "stopped outside the box");
+    parts.push(m && m.median_lap_s !== null ? `model riders' median ${m.median_lap_s.toFixed(1)} s` : "no model-rider figure");
+    if (best) parts.push("a new best here");
+    $("lap-summary").textContent = parts.join(" · ");
+    $("lap-summary").classList.toggle("missed", !st.completed);
+    $("lap-summary").hidden = false;
+    showCourseAbout();
+  }
+}
+async function pollCourse() {
+  try {
+    const r = await fetch("/api/course", { headers: authHeaders() });
+    if (r.ok) showLap(await r.json());
+  } catch (_) { /* the health badge says why */ }
+}
+setInterval(pollCourse, 200);
 
 // ---- plots ---------------------------------------------------------------------------------
 const buf = { t: [], roll: [], dr: [], vox: [], tau: [], stance: [] };

@@ -1,0 +1,78 @@
+"""Racing a course in the dashboard: picked, started and ridden with the keyboard only, in a real
+headless Chromium against the whole service; the lap timer, gates and summary agree with the twin."""
+
+from __future__ import annotations
+
+import re
+import time
+
+import pytest
+
+from server.testing import Service, launch_chromium
+
+
+@pytest.fixture(scope="module")
+def service():
+    s = Service()
+    try:
+        s.wait_online()
+        yield s
+    finally:
+        assert s.stop() < 5.0
+
+
+def _wait(pred, timeout_s: float, step_s: float = 0.05):
+    deadline = time.monotonic() + timeout_s
+    while time.monotonic() < deadline:
+        value = pred()
+        if value:
+            return value
+        time.sleep(step_s)
+    return pred()
+
+
+def test_a_keyboard_lap_of_the_stop_box_shows_the_timer_gates_and_summary(service):
+    with launch_chromium() as browser:
+        page = browser.new_page()
+        page.goto(service.base + "/?view=0")
+        page.wait_for_selector("#online.on", timeout=20000)
+        page.wait_for_function("document.querySelectorAll('#course-pick option').length === 5")
+        # Keyboard only: focus the picker, choose the stop box with the arrow keys, Tab to Start, Enter.
+        page.focus("#course-pick")
+        for _ in range(4):
+            page.keyboard.press("ArrowDown")
+        assert page.eval_on_selector("#course-pick", "e => e.value") == "stop_box"
+        assert "2 m box" in page.text_content("#course-about")
+        page.keyboard.press("Tab")
+        assert page.evaluate("document.activeElement.id") == "course-start"
+        page.keyboard.press("Enter")
+        assert _wait(lambda: service.client.get("/api/course").json().get("course") == "stop_box", 5.0)
+        assert page.evaluate("document.activeElement.id") == "joystick"  # the arrow keys drive from here
+        assert _wait(lambda: page.text_content("#lap-gates") == "0/1", 5.0)
+        # The scripted ride: hold ↑ until the box is near, then ↓ until the robot stands still.
+        page.keyboard.down("ArrowUp")
+        deadline = time.monotonic() + 60.0
+        while time.monotonic() < deadline and service.state()["base"]["pos_m"][0] < 20.3:
+            time.sleep(0.05)
+        page.keyboard.up("ArrowUp")
+        assert page.text_content("#lap-gates") == "1/1"  # the approach gate at 10 m, passed on the way
+        page.keyboard.down("ArrowDown")
+        while time.monotonic() < deadline and service.state()["v_ox_mps"] > 0.03:
+            time.sleep(0.05)
+        page.keyboard.up("ArrowDown")
+        assert _wait(lambda: not page.is_hidden("#lap-summary"), 10.0), service.client.get("/api/course").json()
+        st = service.client.get("/api/course").json()
+        assert st["finished"] and st["completed"] and st["stopped_in_box"], st
+        summary = page.text_content("#lap-summary")
+        assert f"finished in {st['lap_time_s']:.1f} s" in summary and "1/1 gates" in summary
+        assert "0 cones touched" in summary and "stopped in the box" in summary and "model riders' median" in summary
+        assert page.text_content("#lap-time") == f"{st['lap_time_s']:.1f} s (finished)"
+        assert page.text_content("#lap-cones") == "0"
+        # The best time is kept in this browser, per course.
+        assert float(page.evaluate("localStorage.getItem('koraidon-best-stop_box')")) == pytest.approx(st["lap_time_s"])
+        assert re.fullmatch(r"\d+\.\d s", page.text_content("#lap-best"))
+        # Leave course mode from the keyboard too.
+        page.focus("#course-stop")
+        page.keyboard.press("Enter")
+        assert _wait(lambda: service.client.get("/api/course").json().get("course") is None, 5.0)
+        assert _wait(lambda: page.text_content("#lap-time") == "–", 3.0)
