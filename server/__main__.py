@@ -30,6 +30,8 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--no-viewer", action="store_true", help="do not start the 3D view")
     p.add_argument("--foxglove", type=int, nargs="?", const=8765, default=None, metavar="PORT",
                    help="serve the live state to Foxglove on ws://127.0.0.1:PORT (default 8765), loopback only")
+    p.add_argument("--shared-controls", action="store_true",
+                   help="no lease between dashboards: every browser drives at once, the last command wins (server/lease.py)")
     p.add_argument("--record-dir", default=None, metavar="DIR", help="where the dashboard's Record button writes (default ./recordings)")
     p.add_argument("--record", default=None, metavar="DIR", help="record the run to DIR/koraidon-<UTC>.mcap (MCAP, opens in Foxglove)")
     args = p.parse_args(argv)

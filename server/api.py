@@ -33,6 +33,7 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--token", default=None, help=f"required on command endpoints and the WebSocket (or ${TOKEN_ENV})")
     p.add_argument("--record", default=None, metavar="DIR", help="record to DIR/koraidon-<UTC>.mcap from the start")
     p.add_argument("--record-dir", default=None, metavar="DIR", help="where POST /api/record/start writes (default ./recordings)")
+    p.add_argument("--shared-controls", action="store_true", help="no lease between dashboards (server/lease.py)")
     p.add_argument("--foxglove", type=int, default=None, metavar="PORT", help="serve the live state to Foxglove on ws://127.0.0.1:PORT")
     args = p.parse_args(argv)
     token = resolve_token(args.host, args.token)
@@ -40,7 +41,8 @@ def main(argv: list[str] | None = None) -> int:
     from server.bridge import ZenohBridge
 
     bridge = ZenohBridge(args.endpoint, args.prefix)
-    app = create_app(bridge, token, host=args.host, record_dir=args.record or args.record_dir, record_now=args.record is not None)
+    app = create_app(bridge, token, host=args.host, record_dir=args.record or args.record_dir, record_now=args.record is not None,
+                     shared_controls=args.shared_controls)
     live = None
     if args.foxglove is not None:
         from server.foxglove_live import FoxgloveLive

@@ -20,7 +20,8 @@ from pydantic import BaseModel, Field
 from server.bridge import ZenohBridge
 from server.recorder import Recorder, window_mcap
 from server.guard import LOOPBACK_NAMES, RATE_PER_S, LoopbackGuard
-from twin.commands import CourseStart, EmptyCommand, GainsCommand, PushCommand, RemoteCommand, ResetCommand, RiderCommand, SupportCommand, error_text
+from server.lease import HEADER as LEASE_HEADER, ControlLease, LeaseRefused
+from twin.commands import CourseStart, ReplaySeek, ViewSeek, EmptyCommand, GainsCommand, PushCommand, RemoteCommand, ResetCommand, RiderCommand, SupportCommand, error_text
 from control.config import DriveConfig, GaitConfig
 from twin.contract import state_schema
 from twin.limits import LEAN_RANGE_RAD, P1YD_RANGE_M, PUSH_DURATION_RANGE_S, PUSH_FORCE_MAX_N, UNIT_RANGE, WATCHDOG_S
@@ -125,6 +126,14 @@ class Limits(BaseModel):
     remote_speed_max_mps: float = Field(DriveConfig().remote_speed_max_mps, description="the remote's throttle 1.0")
 
 
+class ControlsStatus(BaseModel):
+    holder: Literal["you", "other", "none"]
+    idle_s: Optional[float] = Field(None, description="since the holder's last command, s")
+    take_over_after_s: float
+    can_take_over: bool
+    shared: bool = Field(False, description="--shared-controls: no lease, the last command wins")
+
+
 class CourseList(BaseModel):
     courses: list[dict] = Field(description="twin/courses/*.json with `model_rider`: per controller the model riders' "
                                             "completion and median lap time (docs/OPERABILITY.md)")
@@ -145,7 +154,7 @@ def courses_with_model_riders() -> list[dict]:
 
 
 def create_app(bridge: ZenohBridge, token: str | None = None, host: str | None = None,
-               record_dir: str | None = None, record_now: bool = False) -> FastAPI:
+               record_dir: str | None = None, record_now: bool = False, shared_controls: bool = False) -> FastAPI:
     """The API. `host`: the address it is bound to, allowed as a Host header beside loopback (server/guard.py)."""
     app = FastAPI(
         title="Koraidon twin API",
@@ -168,6 +177,29 @@ def create_app(bridge: ZenohBridge, token: str | None = None, host: str | None =
             raise HTTPException(401, "missing or wrong token (Authorization: Bearer <token>)")
 
     guarded = [Depends(check_token)]
+
+    # One driver at a time among the dashboards (server/lease.py); scripts without the header are not leased.
+    lease = ControlLease()
+
+    def driver_of(request: Request) -> str | None:
+        raw = request.headers.get(LEASE_HEADER)
+        if raw is None:
+            return None
+        try:
+            return ControlLease.check_id(raw)
+        except ValueError as e:
+            raise Unprocessable(["header", LEASE_HEADER], str(e), "value_error") from None
+
+    def holds_controls(request: Request) -> None:
+        driver = driver_of(request)
+        if driver is None or shared_controls:
+            return
+        try:
+            lease.command(driver)
+        except LeaseRefused as e:
+            raise HTTPException(409, str(e)) from None
+
+    driving = guarded + [Depends(holds_controls)]
 
     def require_online() -> dict:
         state = bridge.state()
@@ -224,7 +256,7 @@ def create_app(bridge: ZenohBridge, token: str | None = None, host: str | None =
         bridge.put(key, payload)
         return Accepted(topic=key, command=payload)
 
-    @app.post("/api/rider", response_model=Accepted, tags=["commands"], dependencies=guarded, responses=_COMMAND)
+    @app.post("/api/rider", response_model=Accepted, tags=["commands"], dependencies=driving, responses=_COMMAND)
     def rider(cmd: RiderCommand) -> Accepted:
         """Rider lean (rad), throttle and steer ([-1, 1]). Resend at >= 2 Hz while held."""
         state = require_online()
@@ -232,7 +264,7 @@ def create_app(bridge: ZenohBridge, token: str | None = None, host: str | None =
             raise HTTPException(409, "the twin is riderless: use /api/remote, or reset with a rider")
         return _send(topics.cmd_rider, cmd.model_dump(exclude={"schema_"}))
 
-    @app.post("/api/remote", response_model=Accepted, tags=["commands"], dependencies=guarded, responses=_COMMAND)
+    @app.post("/api/remote", response_model=Accepted, tags=["commands"], dependencies=driving, responses=_COMMAND)
     def remote(cmd: RemoteCommand) -> Accepted:
         """Wireless controller of the riderless robot: P1yd (m), throttle, steer, enabled."""
         state = require_online()
@@ -240,7 +272,7 @@ def create_app(bridge: ZenohBridge, token: str | None = None, host: str | None =
             raise HTTPException(409, "a rider is on the robot: the wireless controller drives the riderless robot only")
         return _send(topics.cmd_remote, cmd.model_dump(exclude={"schema_"}))
 
-    @app.post("/api/sim/reset", response_model=Accepted, tags=["sim"], dependencies=guarded, responses=_WRITE)
+    @app.post("/api/sim/reset", response_model=Accepted, tags=["sim"], dependencies=driving, responses=_WRITE)
     def reset(cmd: ResetCommand) -> Accepted:
         """Back to standstill (`{}`); `{"rider": false}` switches to the riderless robot (and true back)."""
         require_online()
@@ -249,25 +281,25 @@ def create_app(bridge: ZenohBridge, token: str | None = None, host: str | None =
             payload["rider"] = cmd.rider
         return _send(topics.cmd_sim, payload)
 
-    @app.post("/api/sim/pause", response_model=Accepted, tags=["sim"], dependencies=guarded, responses=_WRITE)
+    @app.post("/api/sim/pause", response_model=Accepted, tags=["sim"], dependencies=driving, responses=_WRITE)
     def pause(cmd: EmptyCommand) -> Accepted:
         """Freeze the simulation (body `{}`)."""
         require_online()
         return _send(topics.cmd_sim, {"action": "pause"})
 
-    @app.post("/api/sim/resume", response_model=Accepted, tags=["sim"], dependencies=guarded, responses=_WRITE)
+    @app.post("/api/sim/resume", response_model=Accepted, tags=["sim"], dependencies=driving, responses=_WRITE)
     def resume(cmd: EmptyCommand) -> Accepted:
         """Run again (body `{}`)."""
         require_online()
         return _send(topics.cmd_sim, {"action": "resume"})
 
-    @app.post("/api/sim/push", response_model=Accepted, tags=["sim"], dependencies=guarded, responses=_WRITE)
+    @app.post("/api/sim/push", response_model=Accepted, tags=["sim"], dependencies=driving, responses=_WRITE)
     def push(cmd: PushCommand) -> Accepted:
         """A force on the trunk (N, world frame) for duration_s; each component within +-2000 N (the schema says all)."""
         require_online()
         return _send(topics.cmd_sim, {"action": "push", "force_n": cmd.force_n, "duration_s": cmd.duration_s})
 
-    @app.post("/api/sim/support", response_model=Accepted, tags=["sim"], dependencies=guarded, responses=_WRITE)
+    @app.post("/api/sim/support", response_model=Accepted, tags=["sim"], dependencies=driving, responses=_WRITE)
     def support(cmd: SupportCommand) -> Accepted:
         """Support posture (limbs to the ground) for mounting and dismounting, at standstill."""
         require_online()
@@ -287,7 +319,7 @@ def create_app(bridge: ZenohBridge, token: str | None = None, host: str | None =
         """The lap in progress or last finished (as on `koraidon/course`), or {"active": false} without one."""
         return bridge.course() or {"schema": 1, "active": False, "course": None}
 
-    @app.post("/api/course", response_model=Accepted, tags=["courses"], dependencies=guarded, responses=_COMMAND)
+    @app.post("/api/course", response_model=Accepted, tags=["courses"], dependencies=driving, responses=_COMMAND)
     def course_start(cmd: CourseStart) -> Accepted:
         """Start a lap: the robot is reset to the course's start line and the lap timer runs from then."""
         state = require_online()
@@ -295,11 +327,37 @@ def create_app(bridge: ZenohBridge, token: str | None = None, host: str | None =
             raise HTTPException(409, "the courses are ridden with a rider: reset with a rider first")
         return _send(topics.cmd_course, {"action": "start", "name": cmd.name})
 
-    @app.post("/api/course/stop", response_model=Accepted, tags=["courses"], dependencies=guarded, responses=_WRITE)
+    @app.post("/api/course/stop", response_model=Accepted, tags=["courses"], dependencies=driving, responses=_WRITE)
     def course_stop(cmd: EmptyCommand) -> Accepted:
         """Leave course mode (body `{}`): the robot stays where it is."""
         require_online()
         return _send(topics.cmd_course, {"action": "stop"})
+
+    # -- the controls' lease (server/lease.py) ----------------------------------------------
+    @app.get("/api/controls", response_model=ControlsStatus, tags=["controls"], dependencies=guarded, responses=_GUARD)
+    def controls(request: Request) -> ControlsStatus:
+        """Who holds the controls, seen by this dashboard (its X-Koraidon-Driver header): you, other or none."""
+        return ControlsStatus(**lease.status(driver_of(request)), shared=shared_controls)
+
+    @app.post("/api/controls/take", response_model=ControlsStatus, tags=["controls"], dependencies=guarded, responses=_COMMAND)
+    def controls_take(request: Request, cmd: EmptyCommand) -> ControlsStatus:
+        """Take the controls (body `{}`): granted when nobody holds them or the holder has been idle for 3 s."""
+        driver = driver_of(request)
+        if driver is None:
+            raise Unprocessable(["header", LEASE_HEADER], f"the {LEASE_HEADER} header names the dashboard taking over", "missing")
+        try:
+            lease.take(driver)
+        except LeaseRefused as e:
+            raise HTTPException(409, str(e)) from None
+        return ControlsStatus(**lease.status(driver), shared=shared_controls)
+
+    @app.post("/api/controls/release", response_model=ControlsStatus, tags=["controls"], dependencies=guarded, responses=_WRITE)
+    def controls_release(request: Request, cmd: EmptyCommand) -> ControlsStatus:
+        """Let go of the controls (body `{}`): another dashboard may take them at once."""
+        driver = driver_of(request)
+        if driver is not None:
+            lease.release(driver)
+        return ControlsStatus(**lease.status(driver), shared=shared_controls)
 
     @app.websocket("/ws/state")
     async def ws_state(ws: WebSocket, rate_hz: float = 30.0, token_q: Optional[str] = Query(None, alias="token")):
@@ -379,14 +437,14 @@ def create_app(bridge: ZenohBridge, token: str | None = None, host: str | None =
             raise Unprocessable(["body"], str(answer.get("error")), "unstable_gains")
         return GainsAccepted(gains=answer["gains"])
 
-    @app.post("/api/gains", response_model=GainsAccepted, tags=["gains"], dependencies=guarded, responses=_WRITE)
+    @app.post("/api/gains", response_model=GainsAccepted, tags=["gains"], dependencies=driving, responses=_WRITE)
     def gains(cmd: GainsCommand) -> GainsAccepted:
         """Tune live: any of `locomotion_poles` [l1, l2], `k_dob`, `k_vef`, `standstill_pole`, `envelope_margin`.
         Refused (422, naming the speed and the eigenvalue) unless the closed loop of Eq. (state_eq_run)
         with the VEF loop is stable at every speed in 0-2.2 m/s; accepted gains ramp in over 1 s."""
         return _gains(cmd.changes())
 
-    @app.post("/api/gains/reset", response_model=GainsAccepted, tags=["gains"], dependencies=guarded, responses=_WRITE)
+    @app.post("/api/gains/reset", response_model=GainsAccepted, tags=["gains"], dependencies=driving, responses=_WRITE)
     def gains_reset(cmd: EmptyCommand) -> GainsAccepted:
         """Back to the configured gains (body `{}`)."""
         return _gains({"reset": True})
@@ -428,6 +486,41 @@ def create_app(bridge: ZenohBridge, token: str | None = None, host: str | None =
         what is held; a long window comes downsampled to at most 20000 states."""
         a, b, rate = _window(t_from, t_to, rate_hz)
         return HistoryWindow(t_from=a, t_to=b, rate_hz=rate, states=bridge.history.window(a, b, rate) if b >= a else [])
+
+    TRAIL_S, TRAIL_HZ = 20.0, 5.0  # the 3D view's trail: the last 20 s at 5 Hz, as live
+
+    @app.post("/api/view/seek", response_model=Accepted, tags=["history"], dependencies=guarded,
+              responses={**_WRITE, **_doc(404, "that moment is not in the history held")})
+    def view_seek(cmd: ViewSeek) -> Accepted:
+        """Show the 3D view at a moment of the history (the dashboard's timeline): the robot's pose,
+        limbs and wheels then, and its trail up to then. POST /api/view/live returns it to live."""
+        span = bridge.history.span()
+        if span is None or not span[0] <= cmd.t <= span[1]:
+            raise HTTPException(404, f"t = {cmd.t:g} s is not in the history held"
+                                     + ("" if span is None else f" ({span[0]:.2f}-{span[1]:.2f} s)"))
+        states = bridge.history.window(max(span[0], cmd.t - TRAIL_S), cmd.t, TRAIL_HZ)
+        payload = {"schema": 1, "mode": "history", "t": cmd.t, "state": states[-1],
+                   "trail": [s["base"]["pos_m"][:2] for s in states]}
+        require_online()
+        bridge.put(topics.view_seek, payload)
+        return Accepted(topic=topics.view_seek, command={"mode": "history", "t": cmd.t})
+
+    @app.post("/api/view/live", response_model=Accepted, tags=["history"], dependencies=guarded, responses=_WRITE)
+    def view_live(cmd: EmptyCommand) -> Accepted:
+        """The 3D view back to the live robot (body `{}`)."""
+        payload = {"schema": 1, "mode": "live"}
+        require_online()
+        bridge.put(topics.view_seek, payload)
+        return Accepted(topic=topics.view_seek, command=payload)
+
+    @app.post("/api/replay/seek", response_model=Accepted, tags=["history"], dependencies=driving, responses=_COMMAND)
+    def replay_seek(cmd: ReplaySeek) -> Accepted:
+        """With twin-replay playing a recording: play on from simulated time t (the dashboard's
+        "Play from here"). Refused when the state is not a replay."""
+        state = require_online()
+        if not state.get("replay"):
+            raise HTTPException(409, "not a replay: the twin is live (twin-replay plays recordings)")
+        return _send(topics.cmd_replay, {"seek_t": cmd.t})
 
     @app.get("/api/history.mcap", tags=["history"], dependencies=guarded, response_class=Response,
              responses={200: {"content": {"application/octet-stream": {}}, "description": "an MCAP file"},

@@ -185,6 +185,8 @@ def build_children(args) -> list[Child]:
     api = [py, "-m", "server.api", "--host", args.host, "--port", str(args.port), "--endpoint", args.endpoint, "--prefix", args.prefix]
     if getattr(args, "foxglove", None) is not None:
         api += ["--foxglove", str(args.foxglove)]
+    if getattr(args, "shared_controls", False):
+        api += ["--shared-controls"]
     if getattr(args, "record", None):
         api += ["--record", os.path.abspath(args.record)]
     elif getattr(args, "record_dir", None):

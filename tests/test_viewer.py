@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import re
 import time
 
 import numpy as np
@@ -142,3 +143,32 @@ def test_the_view_notices_a_hung_twin_as_stale_and_recovers_when_it_is_replaced(
         time.sleep(0.05)
     assert "viewer: state stale" in service.logs()
     page.get_by_text("standstill").first.wait_for(timeout=40000)  # the launcher's replacement
+
+
+def test_dragging_the_dashboards_timeline_moves_the_view_to_that_moment_and_live_returns_it(view):
+    """The robot standing at the start, shown while it is riding at speed; Live brings the ride back."""
+    service, viewer_page = view
+    service.client.post("/api/sim/reset", json={})
+    time.sleep(1.0)
+    t_standing = service.state()["t"]
+    service.stream("/api/rider", {"throttle": 0.7}, seconds=6.0)
+    live = service.state()
+    assert live["mode"] == "locomotion" and live["v_ox_mps"] > 0.5
+    dash = viewer_page.context.new_page()  # the dashboard beside the view, in the same browser
+    dash.goto(service.base + "/?view=0")
+    dash.wait_for_selector("#online.on", timeout=20000)
+    dash.wait_for_function(f"parseFloat(document.getElementById('timeline').max) > {live['t'] - 1.0}")
+    # Drag: the range set to the moment it stood, as a pointer drag sets it (an input event).
+    dash.eval_on_selector("#timeline", f"(e) => {{ e.value = {t_standing:.2f}; e.dispatchEvent(new Event('input')); }}")
+    viewer_page.get_by_text(f"history t = {t_standing:.2f} s").first.wait_for(timeout=10000)
+    viewer_page.get_by_text("standstill").first.wait_for(timeout=5000)  # the mode then, not the ride's
+    shown = re.search(r"V_ox\s+(-?\d+\.\d+) m/s", viewer_page.inner_text("body"))
+    assert shown and abs(float(shown.group(1))) < 0.1, shown  # standing then, riding now
+    service.stream("/api/rider", {"throttle": 0.7}, seconds=1.0)  # still riding meanwhile
+    assert service.state()["mode"] == "locomotion"
+    assert viewer_page.get_by_text("history t =").count() > 0
+    dash.click("#live")
+    viewer_page.get_by_text("locomotion").first.wait_for(timeout=10000)
+    time.sleep(1.0)
+    assert viewer_page.get_by_text("history t =").count() == 0
+    dash.close()

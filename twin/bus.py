@@ -48,6 +48,16 @@ class Topics:
         return f"{self.prefix}/cmd/gains"
 
     @property
+    def view_seek(self) -> str:
+        """The 3D view's moment: {"mode": "history", "t", "state", "trail"} from the dashboard's timeline, or {"mode": "live"}."""
+        return f"{self.prefix}/view/seek"
+
+    @property
+    def cmd_replay(self) -> str:
+        """twin-replay only: {"seek_t": t} plays the recording on from simulated time t."""
+        return f"{self.prefix}/cmd/replay"
+
+    @property
     def cmd_course(self) -> str:
         """Start a lap of a course (twin/courses/), or stop it."""
         return f"{self.prefix}/cmd/course"

@@ -148,3 +148,15 @@ class CourseStart(_Command):
     """POST /api/course: the course to ride; the robot is reset to its start line."""
 
     name: Literal[COURSES] = Field(description="one of the courses of twin/courses/")
+
+
+class ViewSeek(_Command):
+    """POST /api/view/seek: show the 3D view at this moment of the history (simulated s)."""
+
+    t: Number(-1e9, 1e9, "simulated time, s (within the history held)")
+
+
+class ReplaySeek(_Command):
+    """POST /api/replay/seek: a running twin-replay plays on from this simulated time."""
+
+    t: Number(-1e9, 1e9, "simulated time in the recording, s")

@@ -126,14 +126,19 @@ class RobotScene:
             seg = np.array([[[gpos[0][0], gpos[0][1], 0.004], [gpos[1][0], gpos[1][1], 0.004]]], dtype=np.float32)
             self.support_line.points = seg
 
-    def add_trail_point(self, state: dict) -> None:
-        """A fading trail of the path (called at ~5 Hz)."""
+    def add_trail_point(self, state: dict, draw: bool = True) -> None:
+        """A fading trail of the path (called at ~5 Hz); draw=False keeps it without showing it."""
         p = state["base"]["pos_m"]
         self.trail.append((p[0], p[1], 0.003))
         self.trail = self.trail[-TRAIL_POINTS:]
-        if len(self.trail) < 2:
+        if draw:
+            self.draw_trail(self.trail)
+
+    def draw_trail(self, points) -> None:
+        """The trail through these (x, y[, z]) points, fading toward the oldest."""
+        if len(points) < 2:
             return
-        pts = np.array(self.trail, dtype=np.float32)
+        pts = np.array([(p[0], p[1], 0.003) for p in points], dtype=np.float32)
         segs = np.stack([pts[:-1], pts[1:]], axis=1)
         fade = np.linspace(0.15, 1.0, len(segs))[:, None]
         colours = (255 - fade * np.array([[60, 160, 255]]) + 0).clip(0, 255).astype(np.uint8)

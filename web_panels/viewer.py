@@ -60,6 +60,7 @@ class Viewer:
         self.stop_event = threading.Event()
         self._handles: list = []
         self._course_msg: dict | None = None
+        self._seek: dict | None = None  # the moment of the history shown, or None: live
         self.course_scene: CourseScene | None = None
         self._course_builds = 0
         self._bg = BackgroundSession(zenoh_config(connect=[endpoint]), self._declare)
@@ -74,6 +75,7 @@ class Viewer:
             session.declare_subscriber(self.topics.state, self._on_state),
             session.declare_subscriber(self.topics.events, self._on_event),
             session.declare_subscriber(self.topics.course, self._on_course),
+            session.declare_subscriber(self.topics.view_seek, self._on_seek),
             lv.declare_subscriber(self.topics.alive_twin, self._on_alive, history=True),
             lv.declare_token(self.topics.alive_viewer),
             session.declare_queryable(self.topics.viewer_info, self._on_info),
@@ -105,6 +107,18 @@ class Viewer:
         if isinstance(doc, dict):
             with self._lock:
                 self._course_msg = doc
+
+    def _on_seek(self, sample) -> None:
+        """The dashboard's timeline: a moment of the history to show, or live again (server/app.py)."""
+        try:
+            doc = json.loads(sample.payload.to_bytes())
+        except ValueError:
+            return
+        if isinstance(doc, dict) and doc.get("mode") in ("history", "live"):
+            if doc["mode"] == "history" and not isinstance(doc.get("state"), dict):
+                return
+            with self._lock:
+                self._seek = None if doc["mode"] == "live" else doc
 
     def _show_course(self) -> None:
         """The course of the lap on `koraidon/course` drawn on the ground (web_panels/course_scene.py)."""
@@ -205,7 +219,7 @@ class Viewer:
     def run(self) -> None:
         period = 1.0 / FRAME_HZ
         next_panel = next_trail = 0.0
-        last_raw, state = None, None
+        last_source, state, showing_history = None, None, False
         fps_t0, fps_n = time.monotonic(), 0
         while not self.stop_event.is_set():
             t = time.monotonic()
@@ -230,10 +244,17 @@ class Viewer:
                 # A hung twin keeps its liveliness token: the state's age tells. (Set once, not per frame.)
                 print(f"viewer: state stale (no state for over {STALE_S:.0f} s)", flush=True)
                 self.banner.content = f"### State stale\nNo state for over {STALE_S:.0f} s: what you see is not live."
-            fresh = raw is not last_raw
+            with self._lock:
+                seek = self._seek
+            # What the view shows: a moment of the history (the dashboard's timeline), or live.
+            source = seek if seek is not None else raw
+            fresh = source is not last_source
             if fresh:  # parse a message once, not once per frame
-                last_raw = raw
-                state = json.loads(raw) if raw is not None else None
+                last_source = source
+                state = seek["state"] if seek is not None else (json.loads(raw) if raw is not None else None)
+                if self.scene is not None and (seek is not None or showing_history):
+                    self.scene.draw_trail(seek.get("trail") or [] if seek is not None else self.scene.trail)
+                showing_history = seek is not None
             if state is not None and self.scene is not None and (fresh or self.scene.posed is not state):
                 self.scene.posed = state
                 with self.server.atomic():
@@ -242,9 +263,9 @@ class Viewer:
                         self._follow(np.array(state["base"]["pos_m"][:2] + [0.8]))
                 self.frames += 1
                 fps_n += 1
-                if t >= next_trail:
-                    self.scene.add_trail_point(state)
-                    next_trail = t + 0.2
+            if self.scene is not None and t >= next_trail and seek is None and state is not None:
+                self.scene.add_trail_point(state)
+                next_trail = t + 0.2
             if state is not None and t >= next_panel and not stale:
                 self._panel(state, online)
                 self._show_course()
@@ -268,7 +289,11 @@ class Viewer:
                 env = s.get("envelope") or {}
                 note = f"  \n*{' and '.join(env.get('limited', ()))} limited at this speed*" if env.get("limiting") else ""
                 replay = "  \n**REPLAY** of a recording" if s.get("replay") else ""
-                self.banner.content = f"### {s['mode']} · {s['gait']} · {s.get('controller', '')}{paused}{note}{replay}"
+                with self._lock:
+                    seek = self._seek
+                history = (f"  \n**history t = {seek['t']:.2f} s** (the dashboard's timeline; Live returns)"
+                           if seek is not None else "")
+                self.banner.content = f"### {s['mode']} · {s['gait']} · {s.get('controller', '')}{paused}{note}{replay}{history}"
         self.status.content = (
             f"V_ox **{s['v_ox_mps']:.2f} m/s** · δr **{s['delta_r_rad']:+.2f} rad**  \n"
             f"φ_b **{roll:+.3f} rad** of ±{limit:.3f} (outrigger){' **CONTACT**' if contact else ''}  \n"

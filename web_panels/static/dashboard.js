@@ -28,7 +28,13 @@ const TOKEN_KEY = "koraidon-token";
   history.replaceState(null, "", url.pathname + url.search);
 })();
 const token = () => sessionStorage.getItem(TOKEN_KEY);
-const authHeaders = () => (token() ? { authorization: `Bearer ${token()}` } : {});
+// This tab's driver id (server/lease.py): one dashboard drives at a time, the others watch.
+const DRIVER_KEY = "koraidon-driver";
+// (getRandomValues, not randomUUID: a service on a LAN address over http is not a secure context)
+if (!sessionStorage.getItem(DRIVER_KEY)) sessionStorage.setItem(DRIVER_KEY, Array.from(crypto.getRandomValues(new Uint8Array(16)), (b) => b.toString(16).padStart(2, "0")).join(""));
+const DRIVER = sessionStorage.getItem(DRIVER_KEY);
+const authHeaders = () => ({ "x-koraidon-driver": DRIVER, ...(token() ? { authorization: `Bearer ${token()}` } : {}) });
+const WATCHING = "watching:";  // the start of the 409's detail when another browser holds the controls
 function askForToken(why) {
   const form = $("token-form");
   if (!form.hidden) return;
@@ -69,6 +75,7 @@ async function post(path, body) {
     if (!r.ok) {
       let detail = r.statusText;
       try { detail = (await r.json()).detail; } catch (_) { /* not JSON */ }
+      if (r.status === 409 && String(detail).startsWith(WATCHING)) { pollControls(); return false; }  // the banner says it
       showError(`${describe(r.status)}: ${detail}`);
       return false;
     }
@@ -198,8 +205,10 @@ $("pad-zero").onclick = () => { remotePad.set(0, 0, false); $("rsteer").value = 
 
 // ---- the 20 Hz command stream (sent by a Web Worker, see sender.js) ------------------------
 const sender = new Worker("sender.js");
-sender.postMessage({ token: token() });
-sender.onmessage = (e) => { const er = e.data.error; if (er && er.status === 401) askForToken(); if (er) showError(er.status ? `${describe(er.status)}: ${er.detail}` : `Network error on ${er.path}: ${er.detail}. Is the server running?`); };
+sender.postMessage({ token: token(), driver: DRIVER });
+sender.onmessage = (e) => { const er = e.data.error; if (er && er.status === 401) askForToken();
+  if (er && er.status === 409 && String(er.detail).startsWith(WATCHING)) { pollControls(); return; }
+  if (er) showError(er.status ? `${describe(er.status)}: ${er.detail}` : `Network error on ${er.path}: ${er.detail}. Is the server running?`); };
 let lastTick = performance.now();
 setInterval(() => {
   const now = performance.now(), dt = (now - lastTick) / 1000;
@@ -271,6 +280,33 @@ $("gains-form").addEventListener("submit", async (e) => {
 });
 // Defaults: the form refills from the state once the 1 s ramp is over.
 $("gains-reset").onclick = async () => { if (await post("/api/gains/reset", {})) setTimeout(() => { gainsShown = null; }, 1200); };
+
+// ---- the controls' lease (GET /api/controls; server/lease.py) ------------------------------
+async function pollControls() {
+  try {
+    const r = await fetch("/api/controls", { headers: authHeaders() });
+    if (!r.ok) return;
+    const c = await r.json();
+    ui.controls = c;
+    const watching = c.holder === "other" && !c.shared;
+    $("watching-banner").hidden = !watching;
+    $("take-over").disabled = !c.can_take_over;
+    $("watching-why").textContent = c.can_take_over ? `It has been idle for ${c.idle_s.toFixed(0)} s: you may take over.`
+      : `You may take over once it has been idle for ${c.take_over_after_s} s.`;
+    $("controls").textContent = c.shared ? "shared controls" : { you: "you drive", other: "watching", none: "controls free" }[c.holder];
+    $("controls").classList.toggle("on", c.holder === "you");
+    $("let-go").hidden = c.holder !== "you";
+  } catch (_) { /* the health badge says why */ }
+}
+setInterval(pollControls, 500);
+$("take-over").onclick = async () => { if (await post("/api/controls/take", {})) pollControls(); };
+$("let-go").onclick = async () => { if (await post("/api/controls/release", {})) pollControls(); };
+// Closing the tab lets go at once (keepalive: the request outlives the page).
+window.addEventListener("pagehide", () => {
+  if (ui.controls && ui.controls.holder === "you") {
+    fetch("/api/controls/release", { method: "POST", keepalive: true, headers: { "content-type": "application/json", ...authHeaders() }, body: "{}" });
+  }
+});
 
 // ---- courses (GET /api/courses, POST /api/course, GET /api/course) --------------------------
 // The twin scores the lap from the truth (twin/courses/score.py); this page shows it, keeps a
@@ -470,8 +506,16 @@ function renderStatus(s) {
 }
 
 // ---- the timeline: the API server's last 10 minutes (GET /api/history) ----------------------
-// Dragging it freezes the live display at that moment (plots, status, footfalls); "Live" returns.
-const frozen = { buf: { t: [], roll: [], dr: [], vox: [], tau: [], stance: [] }, seq: 0 };
+// Dragging it freezes the live display at that moment (plots, status, footfalls) and moves the 3D
+// view there too (POST /api/view/seek: the robot then, its trail up to then); "Live" returns both.
+const frozen = { buf: { t: [], roll: [], dr: [], vox: [], tau: [], stance: [] }, seq: 0, viewT: null, viewBusy: false };
+async function seekView() {  // at most one request in flight; the latest drag wins
+  if (frozen.viewBusy || frozen.viewT === null) return;
+  const t = frozen.viewT;
+  frozen.viewT = null;
+  frozen.viewBusy = true;
+  try { await post("/api/view/seek", { t }); } finally { frozen.viewBusy = false; seekView(); }
+}
 async function historySpan() {
   try {
     const r = await fetch("/api/history/span", { headers: authHeaders() });
@@ -486,6 +530,9 @@ async function scrubTo(t) {
   ui.frozen = true;
   $("live").hidden = false;
   $("timeline-t").textContent = `t = ${t.toFixed(2)} s (frozen)`;
+  $("replay-seek").hidden = !(ui.latest && ui.latest.replay);
+  frozen.viewT = t;
+  seekView();
   const seq = ++frozen.seq, t0 = Math.max(parseFloat($("timeline").min), t - PLOT_SECONDS);
   const r = await fetch(`/api/history?t_from=${t0}&t_to=${t}&rate_hz=20`, { headers: authHeaders() });
   if (!r.ok || seq !== frozen.seq) return;  // a newer drag won
@@ -499,9 +546,19 @@ async function scrubTo(t) {
 }
 $("timeline").addEventListener("input", () => scrubTo(parseFloat($("timeline").value)));
 $("live").onclick = () => {
-  ui.frozen = false; $("live").hidden = true; $("download-window").hidden = true;
+  ui.frozen = false; $("live").hidden = true; $("download-window").hidden = true; $("replay-seek").hidden = true;
+  frozen.viewT = null;
+  (async () => {  // after a seek still in flight, or the view would stay in the past
+    while (frozen.viewBusy) await new Promise((ok) => setTimeout(ok, 20));
+    post("/api/view/live", {});
+  })();
   if (ui.latest) renderStatus(ui.latest);
   historySpan();
+};
+// A recording played by twin-replay: play on from the moment the timeline points at.
+$("replay-seek").onclick = async () => {
+  const t = parseFloat($("timeline").value);
+  if (await post("/api/replay/seek", { t })) $("live").click();
 };
 let ws = null;
 function connect() {

@@ -7,6 +7,7 @@ let current = { rider: null, remote: null };   // {path, body} or null
 let once = [];                                // one-shot commands (the neutral command on release)
 const inflight = { rider: false, remote: false };
 let token = null;                             // the page hands it over (sessionStorage is not here)
+let driver = null;                            // this tab's driver id (server/lease.py)
 
 async function post(kind, path, body) {
   if (inflight[kind]) return;
@@ -14,6 +15,7 @@ async function post(kind, path, body) {
   try {
     const headers = { "content-type": "application/json" };
     if (token) headers.authorization = `Bearer ${token}`;
+    if (driver) headers["x-koraidon-driver"] = driver;
     const r = await fetch(path, { method: "POST", headers, body: JSON.stringify(body) });
     if (!r.ok) {
       let detail = r.statusText;
@@ -30,6 +32,7 @@ async function post(kind, path, body) {
 onmessage = (e) => {
   const m = e.data;
   if ("token" in m) token = m.token;
+  if ("driver" in m) driver = m.driver;
   if (m.stream) current[m.kind] = m.stream;          // keep sending this
   if (m.stop) { current[m.kind] = null; if (m.final) once.push([m.kind, m.final]); }
 };
