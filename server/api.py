@@ -47,7 +47,8 @@ def main(argv: list[str] | None = None) -> int:
     if args.foxglove is not None:
         from server.foxglove_live import FoxgloveLive
 
-        live = FoxgloveLive(bridge.topics, args.foxglove)
+        live = FoxgloveLive(bridge.topics, args.foxglove, model_fn=lambda: bridge.ask(bridge.topics.model, {}),
+                            course_fn=bridge.course)
         bridge.state_listeners.append(live.on_state)
         bridge.event_listeners.append(live.on_event)
         print(f"foxglove: ws://127.0.0.1:{live.port}", flush=True)

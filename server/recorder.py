@@ -20,8 +20,10 @@ import threading
 import time
 from pathlib import Path
 
+import foxglove.messages as fm
 from mcap.writer import CompressionType, Writer
 
+from server.foxglove_scene import SCENE_TOPIC, TF_TOPIC, RobotFoxglove, course_scene, no_course
 from server.history import state_time
 from twin.bus import Topics
 from twin.contract import state_schema
@@ -77,7 +79,7 @@ class Recorder:
                 self.messages, self.files, self.started_wall = 0, [], time.time()
                 self._open_locked(session)
             t = self.topics
-            self._subs = [session.declare_subscriber(key, self._on_sample) for key in (t.state, t.events, t.accepted)]
+            self._subs = [session.declare_subscriber(key, self._on_sample) for key in (t.state, t.events, t.accepted, t.course)]
             return self.status()
 
     def stop(self) -> dict:
@@ -125,10 +127,20 @@ class Recorder:
             "model": w.register_channel(t.model, "json", s_obj),
             "config": w.register_channel(f"{t.prefix}/config", "json", s_obj),
             "trace": w.register_channel(t.trace, "json", s_obj),
+            t.course: w.register_channel(t.course, "json", s_obj),
         }
+        # The robot for Foxglove's 3D panel (server/foxglove_scene.py): protobuf, with the SDK's schemas.
+        for topic, cls in ((TF_TOPIC, fm.FrameTransforms), (SCENE_TOPIC, fm.SceneUpdate)):
+            sch = cls.get_schema()
+            self._channels[topic] = w.register_channel(topic, "protobuf", w.register_schema(sch.name, sch.encoding, sch.data))
+        self._robot: RobotFoxglove | None = None
+        self._course_name: str | None = None
         self._writer = w
         self.files.append(str(path))
-        self._write_query_locked(session, t.model, "model")
+        model = self._write_query_locked(session, t.model, "model")
+        if model is not None:
+            self._robot = RobotFoxglove(json.loads(model))
+            self._add_locked(SCENE_TOPIC, self._robot.scene().encode(), time.time_ns())
         self._write_query_locked(session, t.trace, "config", transform=_config_of)
 
     def _write_query_locked(self, session, key: str, channel: str, transform=None) -> None:
@@ -141,9 +153,15 @@ class Recorder:
                     now = time.time_ns()
                     self._writer.add_message(self._channels[channel], log_time=now, data=data, publish_time=now)
                     self.messages += 1
-                    return
+                    return data
         except Exception:
             pass
+        return None
+
+    def _add_locked(self, channel: str, data: bytes, log_time: int, publish_time: int | None = None) -> None:
+        self._writer.add_message(self._channels[channel], log_time=log_time, data=data,
+                                 publish_time=log_time if publish_time is None else publish_time)
+        self.messages += 1
 
     def _on_sample(self, sample) -> None:
         key = str(sample.key_expr)
@@ -152,15 +170,34 @@ class Recorder:
         with self._lock:
             if self._writer is None or key not in self._channels:
                 return
-            t = state_time(data) if key != self.topics.events else None
+            t = state_time(data) if key == self.topics.state else None
             sim_ns = now if t is None else int(t * 1e9)
             self._writer.add_message(self._channels[key], log_time=now, data=data, publish_time=sim_ns)
             self.messages += 1
+            if key == self.topics.state and self._robot is not None:
+                tf = self._robot.transforms(json.loads(data))
+                if tf is not None:
+                    self._add_locked(TF_TOPIC, tf.encode(), now, sim_ns)
+            elif key == self.topics.course:
+                self._course_locked(data, now)
             if self._file.tell() > self.max_bytes:  # rotate: the next file starts with the model and config again
                 session = self._session_fn()
                 self._close_locked()
                 if session is not None:
                     self._open_locked(session)
+
+    def _course_locked(self, data: bytes, now: int) -> None:
+        """The course's cones and lines in the 3D scene when a lap starts; deleted when it ends."""
+        from twin.courses import COURSES, load
+
+        try:
+            name = json.loads(data).get("course")
+        except (ValueError, AttributeError):
+            return
+        name = name if name in COURSES else None
+        if name != self._course_name:
+            self._course_name = name
+            self._add_locked(SCENE_TOPIC, (course_scene(load(name)) if name else no_course()).encode(), now)
 
     def _close_locked(self) -> None:
         try:

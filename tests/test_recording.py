@@ -62,7 +62,8 @@ def _read(path: Path) -> dict:
     with open(path, "rb") as f:
         reader = make_reader(f)
         for schema, channel, message in reader.iter_messages():
-            out["schemas"][channel.topic] = (schema.name, schema.encoding, json.loads(schema.data))
+            data = json.loads(schema.data) if schema.encoding == "jsonschema" else schema
+            out["schemas"][channel.topic] = (schema.name, schema.encoding, data)
             out["messages"].setdefault(channel.topic, []).append(message.data)
     return out
 
@@ -82,6 +83,44 @@ def test_the_recording_has_its_schemas_100_hz_of_state_and_the_states_the_twin_p
     sources = {json.loads(m)["source"] for m in rec["messages"]["koraidon/accepted"]}
     assert "rest" in sources
     assert len(rec["messages"]["koraidon/model"]) == 1 and json.loads(rec["messages"]["koraidon/config"][0])["plant"]["seed"] == 0
+
+
+def _protobuf(schema):
+    """The message class of an MCAP protobuf schema (its FileDescriptorSet)."""
+    from google.protobuf import descriptor_pb2, descriptor_pool, message_factory
+
+    pool = descriptor_pool.DescriptorPool()
+    for fd in descriptor_pb2.FileDescriptorSet.FromString(schema.data).file:
+        pool.Add(fd)
+    return message_factory.GetMessageClass(pool.FindMessageTypeByName(schema.name))
+
+
+def test_the_recording_carries_the_robots_frames_and_geometry_for_foxgloves_3d_panel(recording):
+    """/tf: every body's frame in world at 30 Hz, the torso where the state puts the base; /scene: an
+    entity per body, frame-locked to it, with its geoms as primitives (server/foxglove_scene.py)."""
+    path, _, _ = recording
+    rec = _read(path)
+    name, encoding, schema = rec["schemas"]["/tf"]
+    assert (name, encoding) == ("foxglove.FrameTransforms", "protobuf")
+    tf_class = _protobuf(schema)
+    frames = [tf_class.FromString(m) for m in rec["messages"]["/tf"]]
+    assert abs(len(frames) - 30 * RIDE_S) <= 0.05 * 30 * RIDE_S, len(frames)
+    model = json.loads(rec["messages"]["koraidon/model"][0])
+    bodies = {b["name"] for b in model["bodies"][1:]}
+    assert {t.child_frame_id for t in frames[-1].transforms} == bodies and {t.parent_frame_id for t in frames[-1].transforms} == {"world"}
+    states = {round(json.loads(m)["t"], 3): json.loads(m) for m in rec["messages"]["koraidon/state"]}
+    last = frames[-1]
+    t = round(last.transforms[0].timestamp.seconds + last.transforms[0].timestamp.nanos * 1e-9, 3)
+    torso = next(x for x in last.transforms if x.child_frame_id == "torso")
+    assert [torso.translation.x, torso.translation.y, torso.translation.z] == pytest.approx(states[t]["base"]["pos_m"], abs=1e-9)
+    assert math.hypot(torso.translation.x, torso.translation.y) > 3.0  # it rode: the frames moved
+    scene_name, _, scene_schema = rec["schemas"]["/scene"]
+    assert scene_name == "foxglove.SceneUpdate"
+    scene = _protobuf(scene_schema).FromString(rec["messages"]["/scene"][0])
+    entities = {e.id: e for e in scene.entities}
+    assert {"robot/torso", "robot/rear_wheel", "robot/front_wheel", "robot/lf_upper", "robot/head"} <= set(entities)
+    assert all(e.frame_locked and e.frame_id == e.id.split("/", 1)[1] for e in entities.values())
+    assert len(entities["robot/torso"].cubes) >= 1 and len(entities["robot/rear_wheel"].spheres) >= 1
 
 
 def test_the_recordings_input_trace_re_simulates_every_field_at_10_sample_times(recording):
@@ -143,18 +182,20 @@ def test_twin_scenario_replay_re_simulates_a_recording_to_its_last_state(recordi
 
 def test_a_recording_cut_off_by_a_crash_keeps_its_messages_up_to_the_last_chunk(recording, tmp_path):
     from mcap.stream_reader import StreamReader
-    from mcap.records import Message
+    from mcap.records import Channel, Message
 
     path, _, _ = recording
     cut = tmp_path / "cut.mcap"
     data = path.read_bytes()
     cut.write_bytes(data[: int(len(data) * 0.6)])  # a crash: no summary, no footer, a torn chunk
-    n = 0
+    n, encodings = 0, {}
     with open(cut, "rb") as f:
         try:
             for record in StreamReader(f, skip_magic=False).records:
-                if isinstance(record, Message):
-                    json.loads(record.data)
+                if isinstance(record, Channel):
+                    encodings[record.id] = record.message_encoding
+                if isinstance(record, Message) and encodings.get(record.channel_id) == "json":
+                    json.loads(record.data)  # readable as written (the protobuf /tf and /scene beside)
                     n += 1
         except Exception:
             pass  # the torn end

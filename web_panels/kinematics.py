@@ -13,6 +13,9 @@ import numpy as np
 
 from control.rotations import quat_mul  # noqa: F401 (re-exported for the scene)
 
+# Collision duplicates of visual geoms: every view (viser, Foxglove) leaves them out of sight.
+HIDDEN = {"torso_collision", "lf_sole", "rf_sole", "lh_sole", "rh_sole"}
+
 
 # Plain float arithmetic: these run ~100 times per frame at 60 Hz on 3- and 4-vectors,
 # where numpy's per-call overhead (np.cross above all) would dominate.

@@ -13,12 +13,11 @@ import numpy as np
 import trimesh
 import viser
 
-from web_panels.kinematics import Kinematics, quat_rotate
+from web_panels.kinematics import HIDDEN, Kinematics, quat_rotate
 
 FOOT_GEOMS = {"LF": "lf_foot", "RF": "rf_foot", "LH": "lh_foot", "RH": "rh_foot"}
 STANCE_RGB = (40, 190, 90)
 SWING_RGB = (245, 150, 30)
-HIDDEN = {"torso_collision", "lf_sole", "rf_sole", "lh_sole", "rh_sole"}
 TRAIL_POINTS = 100  # 20 s at 5 Hz
 
 
