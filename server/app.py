@@ -11,7 +11,7 @@ from pathlib import Path
 from urllib.parse import urlsplit
 from typing import Annotated, Literal, Optional
 
-from fastapi import Depends, FastAPI, HTTPException, Query, Request, WebSocket, WebSocketDisconnect
+from fastapi import Depends, FastAPI, Header, HTTPException, Query, Request, WebSocket, WebSocketDisconnect
 from fastapi.exceptions import RequestValidationError
 from fastapi.responses import JSONResponse, RedirectResponse, Response
 from fastapi.staticfiles import StaticFiles
@@ -20,7 +20,7 @@ from pydantic import BaseModel, Field
 from server.bridge import ZenohBridge
 from server.recorder import Recorder, window_mcap
 from server.guard import LOOPBACK_NAMES, RATE_PER_S, LoopbackGuard
-from server.lease import HEADER as LEASE_HEADER, ControlLease, LeaseRefused
+from server.lease import DRIVER_PATTERN, HEADER as LEASE_HEADER, ControlLease, LeaseRefused
 from twin.commands import CourseStart, ReplaySeek, ViewSeek, EmptyCommand, GainsCommand, PushCommand, RemoteCommand, ResetCommand, RiderCommand, SupportCommand, error_text
 from control.config import DriveConfig, GaitConfig
 from twin.contract import state_schema
@@ -319,7 +319,7 @@ def create_app(bridge: ZenohBridge, token: str | None = None, host: str | None =
         """The lap in progress or last finished (as on `koraidon/course`), or {"active": false} without one."""
         return bridge.course() or {"schema": 1, "active": False, "course": None}
 
-    @app.post("/api/course", response_model=Accepted, tags=["courses"], dependencies=driving, responses=_COMMAND)
+    @app.post("/api/course/start", response_model=Accepted, tags=["courses"], dependencies=driving, responses=_COMMAND)
     def course_start(cmd: CourseStart) -> Accepted:
         """Start a lap: the robot is reset to the course's start line and the lap timer runs from then."""
         state = require_online()
@@ -340,11 +340,9 @@ def create_app(bridge: ZenohBridge, token: str | None = None, host: str | None =
         return ControlsStatus(**lease.status(driver_of(request)), shared=shared_controls)
 
     @app.post("/api/controls/take", response_model=ControlsStatus, tags=["controls"], dependencies=guarded, responses=_COMMAND)
-    def controls_take(request: Request, cmd: EmptyCommand) -> ControlsStatus:
+    def controls_take(cmd: EmptyCommand, driver: Annotated[str, Header(
+            alias=LEASE_HEADER, pattern=DRIVER_PATTERN, description="this dashboard's driver id (8-64 letters, digits, - or _)")]) -> ControlsStatus:
         """Take the controls (body `{}`): granted when nobody holds them or the holder has been idle for 3 s."""
-        driver = driver_of(request)
-        if driver is None:
-            raise Unprocessable(["header", LEASE_HEADER], f"the {LEASE_HEADER} header names the dashboard taking over", "missing")
         try:
             lease.take(driver)
         except LeaseRefused as e:
@@ -490,13 +488,13 @@ def create_app(bridge: ZenohBridge, token: str | None = None, host: str | None =
     TRAIL_S, TRAIL_HZ = 20.0, 5.0  # the 3D view's trail: the last 20 s at 5 Hz, as live
 
     @app.post("/api/view/seek", response_model=Accepted, tags=["history"], dependencies=guarded,
-              responses={**_WRITE, **_doc(404, "that moment is not in the history held")})
+              responses={**_WRITE, **_doc(409, "that moment is not in the history held")})
     def view_seek(cmd: ViewSeek) -> Accepted:
         """Show the 3D view at a moment of the history (the dashboard's timeline): the robot's pose,
         limbs and wheels then, and its trail up to then. POST /api/view/live returns it to live."""
         span = bridge.history.span()
         if span is None or not span[0] <= cmd.t <= span[1]:
-            raise HTTPException(404, f"t = {cmd.t:g} s is not in the history held"
+            raise HTTPException(409, f"t = {cmd.t:g} s is not in the history held"
                                      + ("" if span is None else f" ({span[0]:.2f}-{span[1]:.2f} s)"))
         states = bridge.history.window(max(span[0], cmd.t - TRAIL_S), cmd.t, TRAIL_HZ)
         payload = {"schema": 1, "mode": "history", "t": cmd.t, "state": states[-1],

@@ -19,7 +19,8 @@ import time
 
 HEADER = "x-koraidon-driver"
 IDLE_S = 3.0  # a holder silent this long may be taken over
-DRIVER_ID = re.compile(r"^[A-Za-z0-9_-]{8,64}$")
+DRIVER_PATTERN = r"^[A-Za-z0-9_-]{8,64}$"
+DRIVER_ID = re.compile(DRIVER_PATTERN)
 
 
 class LeaseRefused(Exception):

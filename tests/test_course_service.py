@@ -41,7 +41,7 @@ def test_the_courses_are_served_with_their_geometry(service):
 
 def test_a_lap_of_the_stop_box_ridden_over_rest_is_timed_gated_and_finished(service):
     seq = last_event_seq(service)
-    r = service.client.post("/api/course", json={"name": "stop_box"})
+    r = service.client.post("/api/course/start", json={"name": "stop_box"})
     assert r.status_code == 200, r.text
     assert _wait(lambda: service.client.get("/api/course").json().get("course") == "stop_box", 3.0)
     st = service.client.get("/api/course").json()
@@ -65,12 +65,12 @@ def test_a_lap_of_the_stop_box_ridden_over_rest_is_timed_gated_and_finished(serv
 
 
 def test_a_reset_ends_the_lap_and_stop_leaves_course_mode(service):
-    assert service.client.post("/api/course", json={"name": "slalom"}).status_code == 200
+    assert service.client.post("/api/course/start", json={"name": "slalom"}).status_code == 200
     assert _wait(lambda: service.client.get("/api/course").json().get("course") == "slalom", 3.0)
     assert service.client.post("/api/sim/reset", json={}).status_code == 200
     assert _wait(lambda: service.client.get("/api/course").json()["active"] is False
                  and service.client.get("/api/course").json()["course"] is None, 3.0)
-    assert service.client.post("/api/course", json={"name": "u_turn"}).status_code == 200
+    assert service.client.post("/api/course/start", json={"name": "u_turn"}).status_code == 200
     assert _wait(lambda: service.client.get("/api/course").json().get("course") == "u_turn", 3.0)
     assert service.client.post("/api/course/stop", json={}).status_code == 200
     assert _wait(lambda: service.client.get("/api/course").json()["course"] is None, 3.0)
@@ -80,7 +80,7 @@ def test_a_reset_ends_the_lap_and_stop_leaves_course_mode(service):
 def test_a_bad_course_request_is_refused_and_changes_nothing(service, body):
     before = service.client.get("/api/course").json()
     t_before = service.state()["t"]
-    r = service.client.post("/api/course", json=body)
+    r = service.client.post("/api/course/start", json=body)
     assert r.status_code == 422, r.text
     time.sleep(0.3)
     assert service.client.get("/api/course").json().get("course") == before.get("course")

@@ -145,7 +145,7 @@ class CourseCommand(_Command):
 
 
 class CourseStart(_Command):
-    """POST /api/course: the course to ride; the robot is reset to its start line."""
+    """POST /api/course/start: the course to ride; the robot is reset to its start line."""
 
     name: Literal[COURSES] = Field(description="one of the courses of twin/courses/")
 

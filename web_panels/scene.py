@@ -83,7 +83,7 @@ class RobotScene:
             rgb = tuple(int(255 * c) for c in g["rgba"][:3])
             parent = f"{root}/{model['bodies'][g['body']]['name']}" if g["body"] != 0 else f"{root}_world"
             if mesh is None:  # the floor plane: drawn as a grid instead
-                self.geom_nodes[g["id"]] = scene.add_grid(f"{parent}/{name}", width=60, height=60, cell_size=1.0,
+                self.geom_nodes[g["id"]] = scene.add_grid(f"{parent}/{name}", width=200, height=200, cell_size=1.0,
                                                           plane="xy", position=(0.0, 0.0, 0.0))
                 continue
             self.geom_nodes[g["id"]] = scene.add_mesh_simple(

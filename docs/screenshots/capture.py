@@ -1,7 +1,8 @@
 """Regenerate docs/screenshots/dashboard.png: the dashboard, 3D view embedded, during a healthy ride,
-and docs/screenshots/timeline.png: the timeline dragged back to an earlier moment of a ride.
+docs/screenshots/timeline.png: the timeline dragged back to an earlier moment of a ride, and
+docs/screenshots/course.png and viewer.png: the dashboard and the 3D view during a slalom lap.
 
-    .venv/bin/python docs/screenshots/capture.py [timeline]
+    .venv/bin/python docs/screenshots/capture.py [timeline | course]
 
 Starts the whole service (server.testing.Service) and Debian's chromium, rides with the
 mouse on the joystick (full throttle to the governor's top speed, then a left turn with the
@@ -17,6 +18,8 @@ from server.testing import Service, launch_chromium
 
 OUT = Path(__file__).resolve().parent / "dashboard.png"
 OUT_TIMELINE = Path(__file__).resolve().parent / "timeline.png"
+OUT_COURSE = Path(__file__).resolve().parent / "course.png"
+OUT_VIEWER = Path(__file__).resolve().parent / "viewer.png"
 
 
 def _dismiss_webgl_notice(page) -> None:
@@ -92,7 +95,69 @@ def timeline() -> Path:
     return OUT_TIMELINE
 
 
+class _RestRider:
+    """The model rider of twin/courses/rider.py riding the service over REST (a script, not leased)."""
+
+    def __init__(self, service) -> None:
+        self.s = service
+
+    def set_rider(self, lean_rad: float, throttle: float, steer: float) -> None:
+        self.s.client.post("/api/rider", json={"lean_rad": lean_rad, "throttle": throttle, "steer": steer})
+
+
+def course() -> tuple[Path, Path]:
+    """The slalom started from the dashboard's Course panel, ridden by a model rider, 30 s in."""
+    from twin.courses import load
+    from twin.courses.rider import CourseRider, RiderTraits
+
+    s = Service(viewer=True)
+    try:
+        s.wait_online()
+        with launch_chromium() as browser:
+            page = browser.new_page()
+            page.set_viewport_size({"width": 1440, "height": 1100})
+            page.goto(s.base + "/")
+            page.wait_for_selector("#online.on", timeout=30000)
+            time.sleep(4.0)
+            _dismiss_webgl_notice(page)
+            page.select_option("#course-pick", "slalom")
+            page.click("#course-start")
+            time.sleep(1.0)
+            slalom = load("slalom")
+            rider = CourseRider(_RestRider(s), slalom, RiderTraits.draw(3, slalom), dt_s=0.05)
+            end = time.monotonic() + 60.0
+            while time.monotonic() < end and s.client.get("/api/course").json().get("gates_passed", 0) < 3:
+                rider(s.state())
+                time.sleep(0.05)
+            for _ in range(30):  # a little past the third gate
+                rider(s.state())
+                time.sleep(0.05)
+            lap = s.client.get("/api/course").json()
+            page.screenshot(path=str(OUT_COURSE))
+            page.close()  # one software-WebGL page at a time
+            view = browser.new_page()
+            view.set_viewport_size({"width": 1280, "height": 800})
+            view.goto(s.viewer_url())
+            end = time.monotonic() + 40.0
+            k = 0
+            while time.monotonic() < end:  # riding on while the view loads (10 s), then until it is under way
+                st = s.state()
+                rider(st)
+                time.sleep(0.05)
+                k += 1
+                if k > 200 and st["mode"] == "locomotion" and st["v_ox_mps"] > 0.5:
+                    break
+            _dismiss_webgl_notice(view)
+            time.sleep(1.0)
+            view.screenshot(path=str(OUT_VIEWER))
+            print(f"saved {OUT_COURSE} and {OUT_VIEWER}: lap {lap['lap_t_s']:.1f} s, gates {lap['gates_passed']}/{lap['gates_total']}, "
+                  f"cones {lap['cones_touched']}")
+    finally:
+        s.stop()
+    return OUT_COURSE, OUT_VIEWER
+
+
 if __name__ == "__main__":
     import sys
 
-    timeline() if sys.argv[1:] == ["timeline"] else main()
+    {"timeline": timeline, "course": course}.get(sys.argv[1] if sys.argv[1:] else "", main)()

@@ -25,6 +25,7 @@ from twin.courses import Course, CourseLine
 
 LEAN_FULL_RAD = 0.3  # the rider API's full lean (twin.limits)
 LEAN_SPEED_MPS = 0.4  # below, the rider sits upright: the counter-intuitive lean is a thing of speed
+STEER_SPEED_MPS = 0.3  # below, the steer fades to none: at a standstill it only spins the robot (the start waits)
 BRAKE_DECEL_MPS2 = 0.5  # the deceleration the rider plans a stop with
 
 
@@ -67,8 +68,10 @@ class CourseRider:
         self.steer_travel = 0.0
         self._steer = 0.0
 
-    def decide(self, x_m: float, y_m: float, yaw_rad: float, v_mps: float) -> tuple[float, float, float]:
-        """(turn in [-1, 1], +left; throttle; lean target) this instant, before the delay."""
+    def decide(self, x_m: float, y_m: float, yaw_rad: float, v_mps: float, start_wait: str | None = None) -> tuple[float, float, float]:
+        """(turn in [-1, 1], +left; throttle; lean target) this instant, before the delay. A start
+        that waits (the state's `start_wait`: the robot spins or leans) gets the hands and body
+        straight, as the dashboard's note tells a person to."""
         tr, c = self.traits, self.course
         self.progress_m = self.line.project(x_m, y_m, self.progress_m)
         lookahead = max(2.0, tr.lookahead_s * max(v_mps, 0.3))
@@ -77,6 +80,9 @@ class CourseRider:
         alpha = math.atan2(math.sin(alpha), math.cos(alpha))
         kappa = 2.0 * math.sin(alpha) / lookahead
         turn = max(-1.0, min(1.0, kappa * tr.full_input_radius_m * (0.6 + 0.4 * tr.skill)))
+        turn *= min(1.0, max(v_mps, 0.0) / STEER_SPEED_MPS)
+        if start_wait:
+            turn = 0.0
         v_want = tr.speed_mps
         if c.stop_box is not None:
             box = c.stop_box
@@ -89,12 +95,12 @@ class CourseRider:
         if v_want == 0.0 and v_mps < 0.05:
             throttle = 0.0
         # The paper's lean: to turn left (+), lean right (-), at speed; a newcomer uses less of it.
-        lean = -turn * LEAN_FULL_RAD * (0.4 + 0.6 * tr.skill) if v_mps > LEAN_SPEED_MPS else 0.0
+        lean = -turn * LEAN_FULL_RAD * (0.4 + 0.6 * tr.skill) if v_mps > LEAN_SPEED_MPS and not start_wait else 0.0
         return turn, throttle, lean
 
     def __call__(self, state: dict) -> None:
         x, y = state["base"]["pos_m"][0], state["base"]["pos_m"][1]
-        self._pending.append(self.decide(x, y, state["yaw_rad"], state["v_ox_mps"]))
+        self._pending.append(self.decide(x, y, state["yaw_rad"], state["v_ox_mps"], state.get("start_wait")))
         turn, throttle, lean_target = self._pending[0]
         step = self.traits.lean_rate_rps * self.dt_s
         new_lean = self.lean_rad + max(-step, min(step, lean_target - self.lean_rad))

@@ -174,8 +174,10 @@ class LapScorer:
 
     @property
     def completed(self) -> bool:
-        """Finished in time with every gate, and in the box where there is one."""
-        return self.finished and not self.gates_missed and (self.course.stop_box is None or self.stopped_in_box)
+        """A clean lap: finished in time with every gate, never off the street, and in the box where
+        there is one (a cone touched counts against the lap, not for its completion)."""
+        return (self.finished and not self.gates_missed and self.off_course_s == 0.0
+                and (self.course.stop_box is None or self.stopped_in_box))
 
     def result(self) -> dict:
         box = self.course.stop_box

@@ -340,7 +340,7 @@ $("course-pick").addEventListener("change", showCourseAbout);
 $("course-start").onclick = async () => {
   const name = $("course-pick").value;
   if (!name) { showError("Pick a course first (the list left of Start)."); $("course-pick").focus(); return; }
-  if (await post("/api/course", { name })) {
+  if (await post("/api/course/start", { name })) {
     course.shownFinish = null;
     $("lap-summary").hidden = true;
     $("joystick").focus();  // the arrow keys drive from here
