@@ -170,3 +170,20 @@ def test_twin_scenario_course_prints_the_laps_figures():
     assert lap["controller"] == "protected" and lap["completed"]
     bad = subprocess.run([sys.executable, "-m", "twin.scenarios.cli", "course", "nowhere"], capture_output=True, text=True, timeout=60)
     assert bad.returncode == 2 and "unknown course" in bad.stderr
+
+
+def test_the_campaigns_course_profile_rides_seeded_riders_and_writes_their_figures(tmp_path):
+    out = tmp_path / "laps"
+    run = subprocess.run([sys.executable, "-m", "twin.campaign.cli", "course", "--courses", "stop_box", "--riders", "2",
+                          "--controllers", "protected", "--workers", "1", "--out", str(out)],
+                         capture_output=True, text=True, timeout=300)
+    assert run.returncode == 0, run.stderr
+    laps = [json.loads(line) for line in (out / "laps.jsonl").read_text().splitlines()]
+    assert [lap["rider_seed"] for lap in laps] == [0, 1] and all(lap["course"] == "stop_box" for lap in laps)
+    assert laps[0]["traits"] != laps[1]["traits"]  # two riders, not one twice
+    figures = json.loads((out / "model_riders.json").read_text())
+    assert figures["stop_box"]["protected"]["riders"] == 2
+    assert (out / "paths.png").stat().st_size > 10_000 and "| stop_box | protected | 2 |" in run.stdout
+    bad = subprocess.run([sys.executable, "-m", "twin.campaign.cli", "course", "--courses", "moon", "--out", str(tmp_path / "x")],
+                         capture_output=True, text=True, timeout=60)
+    assert bad.returncode == 2 and "unknown course moon" in bad.stderr

@@ -2,6 +2,7 @@
 
     twin-campaign run --profiles cautious,newcomer --rides 200 --seconds 60 --workers 2 --out DIR [--ray auto]
     twin-campaign replay DIR/failing/<ride>.json [--at T]
+    twin-campaign course --courses slalom,u_turn --riders 50 --controllers protected,paper --out DIR
 """
 
 from __future__ import annotations
@@ -47,6 +48,13 @@ def main(argv=None) -> int:
                      help="protected: the paper's laws with the governor (control/governor.py); paper: as published")
     run.add_argument("--actuator-limits", action=argparse.BooleanOptionalAction, default=True,
                      help="motor limits in the plant (twin/actuators.py; default on; --no-actuator-limits: ideal motors)")
+    crs = sub.add_parser("course", help="model riders on courses (twin/courses/campaign.py, docs/OPERABILITY.md)")
+    crs.add_argument("--courses", default="slalom,figure_eight,u_turn,stop_box", help="comma-separated course names")
+    crs.add_argument("--riders", type=_positive_int, default=50, help="model riders per course and controller")
+    crs.add_argument("--first-seed", type=int, default=0, help="the first rider's seed")
+    crs.add_argument("--controllers", default="protected,paper", help="comma-separated: protected, paper, protected/front_rear")
+    crs.add_argument("--workers", type=_positive_int, default=None, help="worker processes (default: all cores)")
+    crs.add_argument("--out", default="course-campaign", help="output directory: laps.jsonl, model_riders.json, paths.png")
     rep = sub.add_parser("replay", help="re-simulate an input trace exactly and print its final state")
     rep.add_argument("trace")
     rep.add_argument("--fields", default="t,mode,roll_rad,v_ox_mps,delta_r_rad,outrigger_events",
@@ -65,6 +73,8 @@ def main(argv=None) -> int:
         print(json.dumps(summary["profiles"], indent=2))
         print(f"wrote {args.out}/summary.json, rides.jsonl, report.png, failing/")
         return 0
+    if args.cmd == "course":
+        return _course(args)
     from twin.campaign.trace import InputTrace, replay
     try:
         trace = InputTrace.load(args.trace)
@@ -74,6 +84,33 @@ def main(argv=None) -> int:
     state = replay(trace)
     fields = list(state) if args.fields == "all" else args.fields.split(",")
     print(json.dumps({k: state.get(k) for k in fields}, indent=2))
+    return 0
+
+
+def _course(args) -> int:
+    from pathlib import Path
+
+    from twin.courses import COURSES
+    from twin.courses.campaign import figure, model_riders, run_laps, table
+
+    courses = [c.strip() for c in args.courses.split(",") if c.strip()]
+    bad = [c for c in courses if c not in COURSES]
+    controllers = [c.strip() for c in args.controllers.split(",") if c.strip()]
+    bad_ctl = [c for c in controllers if c not in ("protected", "paper", "protected/front_rear")]
+    if bad or bad_ctl or not courses or not controllers:
+        print(f"twin-campaign: unknown {'course ' + ','.join(bad) if bad else 'controller ' + ','.join(bad_ctl) or 'none given'}: "
+              f"courses {', '.join(COURSES)}; controllers protected, paper, protected/front_rear", file=sys.stderr)
+        return 2
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    laps = run_laps(courses, controllers, args.riders, args.workers, args.first_seed)
+    with open(out / "laps.jsonl", "w") as f:
+        for lap in laps:
+            f.write(json.dumps({k: v for k, v in lap.items() if k != "path"}) + "\n")
+    (out / "model_riders.json").write_text(json.dumps(model_riders(laps), indent=1) + "\n")
+    figure(laps, out / "paths.png")
+    print(table(laps))
+    print(f"wrote {out}/laps.jsonl, model_riders.json, paths.png")
     return 0
 
 
