@@ -187,3 +187,16 @@ def test_the_campaigns_course_profile_rides_seeded_riders_and_writes_their_figur
     bad = subprocess.run([sys.executable, "-m", "twin.campaign.cli", "course", "--courses", "moon", "--out", str(tmp_path / "x")],
                          capture_output=True, text=True, timeout=60)
     assert bad.returncode == 2 and "unknown course moon" in bad.stderr
+
+
+def test_the_same_rider_can_lean_the_bicycles_way_or_not_at_all_for_comparison():
+    course = load("slalom")
+    leans = {}
+    for style in ("paper", "bicycle", "none"):
+        rider = CourseRider(_Inputs(), course, RiderTraits.draw(0, course, lean_style=style))
+        turn, _, leans[style] = rider.decide(6.0, -1.0, 0.0, 1.0)
+        assert turn > 0.0
+    assert leans["paper"] < 0.0 < leans["bicycle"] and leans["none"] == 0.0
+    assert leans["paper"] == -leans["bicycle"]
+    with pytest.raises(ValueError, match="lean_style"):
+        RiderTraits.draw(0, course, lean_style="sideways")

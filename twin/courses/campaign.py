@@ -22,25 +22,35 @@ from twin.courses import COURSES
 COURSE_NAMES = COURSES
 
 
-def run_laps(courses, controllers, riders: int, workers: int | None = None, first_seed: int = 0) -> list[dict]:
-    """Every (course, controller[/law], rider seed) lap; controllers like "protected" or "protected/front_rear"."""
+def run_laps(courses, controllers, riders: int, workers: int | None = None, first_seed: int = 0,
+             lean_styles=("paper",)) -> list[dict]:
+    """Every (course, controller[/law], lean style, rider seed) lap; controllers like "protected" or
+    "protected/front_rear"; lean styles of twin/courses/rider.py (the paper's lean by default)."""
     jobs = []
     for ctl in controllers:
         controller, _, law = ctl.partition("/")
-        for course in courses:
-            jobs += [(course, controller, law or "paper", k) for k in range(first_seed, first_seed + riders)]
+        for style in lean_styles:
+            for course in courses:
+                jobs += [(course, controller, law or "paper", k, style) for k in range(first_seed, first_seed + riders)]
     with mp.get_context("spawn").Pool(workers or os.cpu_count() or 1) as pool:
         laps = list(pool.imap_unordered(_lap, jobs, chunksize=1))
-    laps.sort(key=lambda lap: (lap["course"], lap["controller"], lap["law"], lap["rider_seed"]))
+    laps.sort(key=lambda lap: (lap["course"], lap["controller"], lap["law"], lap.get("lean_style", "paper"), lap["rider_seed"]))
     return laps
+
+
+def variant(lap: dict) -> str:
+    """The controller (with its law if not the paper's) and the rider's lean style if not the paper's."""
+    key = lap["controller"] + ("/" + lap["law"] if lap["law"] != "paper" else "")
+    style = lap.get("lean_style", "paper")
+    return key if style == "paper" else f"{key}, {style} lean"
 
 
 def _lap(job):
     """One lap on a worker: (course, controller, law, rider seed) -> its figures (events dropped)."""
     from twin.courses.lap import ride_lap
 
-    course, controller, law, rider_seed = job
-    lap = ride_lap(course, controller=controller, law=law, rider_seed=rider_seed, seed=rider_seed)
+    course, controller, law, rider_seed, style = job
+    lap = ride_lap(course, controller=controller, law=law, rider_seed=rider_seed, seed=rider_seed, lean_style=style)
     lap.pop("events")
     return lap
 
@@ -50,9 +60,8 @@ def table(laps: list[dict]) -> str:
     rows = ["| course | controller | riders | completed (95 % CI) | lap time median [p10–p90] s | gates missed / lap | cones touched / lap | off course s / lap | outrigger contacts (laps) | fallen | lean travel rad | steer travel |",
             "|---|---|---|---|---|---|---|---|---|---|---|---|"]
     for course in COURSE_NAMES:
-        for ctl in sorted({lap["controller"] + ("/" + lap["law"] if lap["law"] != "paper" else "") for lap in laps}):
-            sel = [lap for lap in laps if lap["course"] == course
-                   and lap["controller"] + ("/" + lap["law"] if lap["law"] != "paper" else "") == ctl]
+        for ctl in sorted({variant(lap) for lap in laps}):
+            sel = [lap for lap in laps if lap["course"] == course and variant(lap) == ctl]
             if not sel:
                 continue
             n = len(sel)
@@ -74,7 +83,9 @@ def model_riders(laps: list[dict]) -> dict:
     (twin/courses/model_riders.json: what the dashboard compares a lap with)."""
     out: dict = {}
     for lap in laps:
-        key = lap["controller"] + ("/" + lap["law"] if lap["law"] != "paper" else "")
+        if lap.get("lean_style", "paper") != "paper":
+            continue  # the dashboard compares a lap with riders who lean the paper's way
+        key = variant(lap)
         out.setdefault(lap["course"], {}).setdefault(key, []).append(lap)
     figures = {}
     for course, by_ctl in out.items():
@@ -106,7 +117,7 @@ def figure(laps: list[dict], out: Path) -> None:
         for j, ctl in enumerate(controllers):
             ax = axes[i][j]
             for lap in laps:
-                if lap["course"] == name and lap["controller"] == ctl and lap["law"] == "paper":
+                if lap["course"] == name and lap["controller"] == ctl and lap["law"] == "paper" and lap.get("lean_style", "paper") == "paper":
                     p = np.array(lap["path"])
                     if len(p):
                         ax.plot(p[:, 0], p[:, 1], lw=0.7, alpha=0.45, color="tab:green" if lap["completed"] else "tab:red")

@@ -25,7 +25,7 @@ def cross_track_m(line: np.ndarray, x: float, y: float) -> float:
 
 
 def ride_lap(course: Course | str, controller: str = "protected", rider_seed: int = 0, seed: int = 0,
-             law: str = "paper", traits: RiderTraits | None = None, twin=None) -> dict:
+             law: str = "paper", traits: RiderTraits | None = None, twin=None, lean_style: str = "paper") -> dict:
     """A lap from the start until it finishes, stops in the box, or runs out of time."""
     from control.config import ControlConfig
     from twin.twin import Twin
@@ -33,7 +33,7 @@ def ride_lap(course: Course | str, controller: str = "protected", rider_seed: in
     course = load(course) if isinstance(course, str) else course
     tw = twin if twin is not None else Twin(
         rider=True, seed=seed, control=dataclasses.replace(ControlConfig(), controller=controller, locomotion_law=law))
-    traits = traits or RiderTraits.draw(rider_seed, course)
+    traits = traits or RiderTraits.draw(rider_seed, course, lean_style=lean_style)
     rider = CourseRider(tw, course, traits)
     scorer = LapScorer(course, footprint_m(tw.model), t0_s=tw.time_s)
     line = np.asarray(course.line, dtype=float)
@@ -51,8 +51,8 @@ def ride_lap(course: Course | str, controller: str = "protected", rider_seed: in
         peak_roll = max(peak_roll, abs(state["roll_rad"]))
     out = scorer.result()
     out.update({
-        "controller": controller, "law": law, "rider_seed": rider_seed, "seed": seed,
-        "traits": {k: round(v, 3) for k, v in dataclasses.asdict(traits).items()},
+        "controller": controller, "law": law, "rider_seed": rider_seed, "seed": seed, "lean_style": traits.lean_style,
+        "traits": {k: (round(v, 3) if isinstance(v, float) else v) for k, v in dataclasses.asdict(traits).items()},
         "cross_track_rms_m": round(math.sqrt(xt2 / max(n, 1)), 3),
         "outrigger_contacts": int(tw.outrigger_events - contacts0),
         "peak_roll_rad": round(peak_roll, 4),

@@ -10,7 +10,9 @@ A person is not instant: what it decides reaches its hands and body after a reac
 (0.2-0.3 s), and its lean moves at most about 1 rad/s. It sees the truth (where it is, its
 heading and speed), as a rider sees the road; the controller still sees only its sensors.
 
-Seeded: the same seed gives the same rider (skill, speed, delay, lookahead).
+Seeded: the same seed gives the same rider (skill, speed, delay, lookahead). For comparison the
+same rider can lean a bicycle's way (into the turn, the newcomer's habit the paper warns of) or
+not at all (`RiderTraits.lean_style`).
 """
 
 from __future__ import annotations
@@ -27,6 +29,8 @@ LEAN_FULL_RAD = 0.3  # the rider API's full lean (twin.limits)
 LEAN_SPEED_MPS = 0.4  # below, the rider sits upright: the counter-intuitive lean is a thing of speed
 STEER_SPEED_MPS = 0.3  # below, the steer fades to none: at a standstill it only spins the robot (the start waits)
 BRAKE_DECEL_MPS2 = 0.5  # the deceleration the rider plans a stop with
+LEAN_STYLES = ("paper", "bicycle", "none")  # the paper's lean, a bicycle rider's habit, the grip alone
+LEAN_SIGN = {"paper": -1.0, "bicycle": 1.0, "none": 0.0}  # lean per unit of turn (+ turn: left)
 
 
 @dataclasses.dataclass(frozen=True)
@@ -39,12 +43,16 @@ class RiderTraits:
     lean_rate_rps: float  # its lean's rate limit
     lookahead_s: float  # it looks this far ahead along the line (times its speed, at least 2 m)
     full_input_radius_m: float  # the radius it believes full steer and lean give (what it learned)
+    lean_style: str = "paper"  # "paper": toward the outside of the turn; "bicycle": into it; "none": upright
 
     @staticmethod
-    def draw(seed: int, course: Course, skill=(0.3, 1.0), speed_scale=(0.8, 1.1)) -> "RiderTraits":
+    def draw(seed: int, course: Course, skill=(0.3, 1.0), speed_scale=(0.8, 1.1), lean_style: str = "paper") -> "RiderTraits":
+        if lean_style not in LEAN_STYLES:
+            raise ValueError(f"lean_style must be one of {LEAN_STYLES}, got {lean_style!r}")
         rng = np.random.default_rng(seed)
         s = float(rng.uniform(*skill))
         return RiderTraits(
+            lean_style=lean_style,
             skill=s,
             speed_mps=float(course.speed_mps * rng.uniform(*speed_scale)),
             reaction_s=float(rng.uniform(0.2, 0.3)),
@@ -95,7 +103,7 @@ class CourseRider:
         if v_want == 0.0 and v_mps < 0.05:
             throttle = 0.0
         # The paper's lean: to turn left (+), lean right (-), at speed; a newcomer uses less of it.
-        lean = -turn * LEAN_FULL_RAD * (0.4 + 0.6 * tr.skill) if v_mps > LEAN_SPEED_MPS and not start_wait else 0.0
+        lean = LEAN_SIGN[tr.lean_style] * turn * LEAN_FULL_RAD * (0.4 + 0.6 * tr.skill) if v_mps > LEAN_SPEED_MPS and not start_wait else 0.0
         return turn, throttle, lean
 
     def __call__(self, state: dict) -> None:
