@@ -169,6 +169,42 @@ def test_twin_replay_publishes_the_recording_on_zenoh_without_a_twin(recording):
     assert rate > 150, f"{rate:.0f} states/s at --speed 4 (100 Hz recorded)"
 
 
+def test_twin_replay_plays_on_from_the_moment_the_dashboard_seeks(recording):
+    """koraidon/cmd/replay {"seek_t"} (what POST /api/replay/seek sends): the next states are the
+    recording's from that moment, as recorded, and the replay goes on from there."""
+    path, _, _ = recording
+    recorded = [json.loads(m) for m in _read(path)["messages"]["koraidon/state"]]
+    endpoint = f"tcp/127.0.0.1:{free_port()}"
+    proc = subprocess.Popen([sys.executable, "-m", "twin.replay", str(path), "--endpoint", endpoint, "--start", "20"],
+                            cwd=REPO, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+    got: list = []
+    try:
+        time.sleep(1.0)
+        session = zenoh.open(zenoh_config(connect=[endpoint]))
+        sub = session.declare_subscriber("koraidon/state", lambda x: got.append(json.loads(x.payload.to_bytes())))
+        time.sleep(1.0)
+        n_before = len(got)
+        seek_t = recorded[0]["t"] + 5.0
+        session.put("koraidon/cmd/replay", json.dumps({"seek_t": seek_t}))
+        time.sleep(1.5)
+        session.put("koraidon/cmd/replay", b"{not json")  # ignored: the replay goes on
+        time.sleep(0.5)
+        sub.undeclare()
+        session.close()
+    finally:
+        proc.terminate()
+        out = proc.communicate(timeout=10)[0]
+    assert n_before > 20 and got[n_before - 1]["t"] > seek_t + 14.0, out
+    after = got[n_before:]
+    jump = next(i for i, s in enumerate(after) if s["t"] < seek_t + 1.0)
+    assert abs(after[jump]["t"] - seek_t) < 0.02
+    by_seq = {s["seq"]: s for s in recorded}
+    for s in after[jump:]:
+        assert {k: v for k, v in s.items() if k not in ("replay", "wall_time")} == {
+            k: v for k, v in by_seq[s["seq"]].items() if k != "wall_time"}
+    assert after[-1]["t"] > seek_t + 1.0  # playing on from there, at 1x
+
+
 def test_twin_scenario_replay_re_simulates_a_recording_to_its_last_state(recording):
     path, _, _ = recording
     rec = _read(path)
