@@ -168,6 +168,16 @@ def load(name: str) -> Course:
     return from_dict(doc)
 
 
+def crosses(p0: tuple, p1: tuple, seg: Segment) -> bool:
+    """Whether the move p0 -> p1 crosses the segment (either way)."""
+    def orient(a, b, c):
+        return (b[0] - a[0]) * (c[1] - a[1]) - (b[1] - a[1]) * (c[0] - a[0])
+
+    d1, d2 = orient(seg.a, seg.b, p0), orient(seg.a, seg.b, p1)
+    d3, d4 = orient(p0, p1, seg.a), orient(p0, p1, seg.b)
+    return d1 * d2 < 0.0 and d3 * d4 < 0.0
+
+
 class CourseLine:
     """The course's racing line as a polyline with arc length: where along it a point is, and the
     point at an arc length. The model rider looks ahead along it; the scorer uses it to tell a
@@ -202,8 +212,6 @@ class CourseLine:
 
     def crossing_s(self, seg: Segment, after_s: float = 0.0) -> float:
         """The arc length where the line first crosses seg after after_s (inf if it never does)."""
-        from twin.courses.score import crosses
-
         for i, n in enumerate(self.seg_len):
             a, b = tuple(self.points[i]), tuple(self.points[i + 1])
             if self.arc[i + 1] <= after_s or not crosses(a, b, seg):

@@ -18,7 +18,7 @@ import math
 import mujoco
 import numpy as np
 
-from twin.courses import Course, CourseLine, Segment
+from twin.courses import Course, CourseLine, crosses
 
 STOPPED_MPS = 0.05  # the stop box: standing still below this speed ...
 STOPPED_FOR_S = 1.0  # ... for this long ends the lap
@@ -68,16 +68,6 @@ def footprint_m(model: mujoco.MjModel) -> Footprint:
                     pts.append(r_wt.T @ (corner_w - p_wt))
     pts = np.array(pts)
     return Footprint(float(pts[:, 0].min()), float(pts[:, 0].max()), float(pts[:, 1].min()), float(pts[:, 1].max()))
-
-
-def crosses(p0: tuple, p1: tuple, seg: Segment) -> bool:
-    """Whether the move p0 -> p1 crosses the segment (either way)."""
-    def orient(a, b, c):
-        return (b[0] - a[0]) * (c[1] - a[1]) - (b[1] - a[1]) * (c[0] - a[0])
-
-    d1, d2 = orient(seg.a, seg.b, p0), orient(seg.a, seg.b, p1)
-    d3, d4 = orient(p0, p1, seg.a), orient(p0, p1, seg.b)
-    return d1 * d2 < 0.0 and d3 * d4 < 0.0
 
 
 class LapScorer:
