@@ -102,7 +102,8 @@ def model_riders(laps: list[dict]) -> dict:
 
 
 def figure(laps: list[dict], out: Path) -> None:
-    """The paths driven, per course and controller, over the course."""
+    """The paths driven over each course (a row per course ridden), a column per variant (controller,
+    law, lean style)."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -110,14 +111,15 @@ def figure(laps: list[dict], out: Path) -> None:
 
     from twin.courses import load
 
-    controllers = sorted({lap["controller"] for lap in laps})
-    fig, axes = plt.subplots(len(COURSE_NAMES), len(controllers), figsize=(6.5 * len(controllers), 3.6 * len(COURSE_NAMES)), squeeze=False)
-    for i, name in enumerate(COURSE_NAMES):
+    variants = sorted({variant(lap) for lap in laps})
+    courses = [c for c in COURSE_NAMES if any(lap["course"] == c for lap in laps)]
+    fig, axes = plt.subplots(len(courses), len(variants), figsize=(6.5 * len(variants), 3.6 * len(courses)), squeeze=False)
+    for i, name in enumerate(courses):
         course = load(name)
-        for j, ctl in enumerate(controllers):
+        for j, ctl in enumerate(variants):
             ax = axes[i][j]
             for lap in laps:
-                if lap["course"] == name and lap["controller"] == ctl and lap["law"] == "paper" and lap.get("lean_style", "paper") == "paper":
+                if lap["course"] == name and variant(lap) == ctl:
                     p = np.array(lap["path"])
                     if len(p):
                         ax.plot(p[:, 0], p[:, 1], lw=0.7, alpha=0.45, color="tab:green" if lap["completed"] else "tab:red")
