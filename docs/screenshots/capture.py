@@ -11,6 +11,7 @@ lean that turns left), and saves the page.
 
 from __future__ import annotations
 
+import threading
 import time
 from pathlib import Path
 
@@ -125,31 +126,32 @@ def course() -> tuple[Path, Path]:
             time.sleep(1.0)
             slalom = load("slalom")
             rider = CourseRider(_RestRider(s), slalom, RiderTraits.draw(3, slalom), dt_s=0.05)
+            done = threading.Event()
+
+            def ride() -> None:  # its own thread: the pages' loading must not stop the rider (the watchdog would brake)
+                while not done.is_set():
+                    rider(s.state())
+                    time.sleep(0.05)
+
+            threading.Thread(target=ride, daemon=True).start()
+            lap = lambda: s.client.get("/api/course").json()  # noqa: E731
             end = time.monotonic() + 60.0
-            while time.monotonic() < end and s.client.get("/api/course").json().get("gates_passed", 0) < 3:
-                rider(s.state())
-                time.sleep(0.05)
-            for _ in range(30):  # a little past the third gate
-                rider(s.state())
-                time.sleep(0.05)
-            lap = s.client.get("/api/course").json()
+            while time.monotonic() < end and lap().get("gates_passed", 0) < 3:
+                time.sleep(0.1)
+            time.sleep(1.5)  # a little past the third gate
+            at_shot = lap()
             page.screenshot(path=str(OUT_COURSE))
             page.close()  # one software-WebGL page at a time
             view = browser.new_page()
             view.set_viewport_size({"width": 1280, "height": 800})
             view.goto(s.viewer_url())
-            end = time.monotonic() + 40.0
-            k = 0
-            while time.monotonic() < end:  # riding on while the view loads (10 s), then until it is under way
-                st = s.state()
-                rider(st)
-                time.sleep(0.05)
-                k += 1
-                if k > 200 and st["mode"] == "locomotion" and st["v_ox_mps"] > 0.5:
-                    break
+            view.get_by_text("locomotion").first.wait_for(timeout=30000)
+            time.sleep(3.0)
             _dismiss_webgl_notice(view)
             time.sleep(1.0)
             view.screenshot(path=str(OUT_VIEWER))
+            done.set()
+            lap = at_shot
             print(f"saved {OUT_COURSE} and {OUT_VIEWER}: lap {lap['lap_t_s']:.1f} s, gates {lap['gates_passed']}/{lap['gates_total']}, "
                   f"cones {lap['cones_touched']}")
     finally:
