@@ -39,6 +39,16 @@ def _open(service, browser, query: str):
     return pg
 
 
+def _close(service, pg) -> None:
+    """Close, then let go of the page's controls: Playwright's close skips the page's pagehide, which
+    a browser's tab close runs (server/lease.py), and the next test's page would watch for 3 s.
+    After the close: the page's last neutral command, sent as it let go of a control, renews the lease."""
+    if not pg.is_closed():
+        driver = pg.evaluate("() => sessionStorage.getItem('koraidon-driver')")
+        pg.close()
+        service.client.post("/api/controls/release", json={}, headers={"x-koraidon-driver": driver})
+
+
 @pytest.fixture
 def page(service, browser):
     """The dashboard with the 3D view as a link (?view=0). On this 2-core machine without a GPU,
@@ -46,8 +56,7 @@ def page(service, browser):
     viewer and the API then share what is left; the embedded page is tested on its own below."""
     pg = _open(service, browser, "?view=0")
     yield pg
-    if not pg.is_closed():
-        pg.close()
+    _close(service, pg)
 
 
 @pytest.fixture
@@ -55,7 +64,7 @@ def page_with_view(service, browser):
     """The dashboard exactly as a visitor gets it, with the 3D view embedded."""
     pg = _open(service, browser, "")
     yield pg
-    pg.close()
+    _close(service, pg)
 
 
 def test_with_the_view_embedded_the_joystick_still_streams_at_20_hz(service, page_with_view):

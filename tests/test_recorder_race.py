@@ -43,8 +43,8 @@ def test_a_stop_during_a_start_leaves_exactly_one_recordings_subscribers(tmp_pat
     time.sleep(0.02)  # the first start is declaring its subscribers
     assert not rec.stop()["recording"]
     first.join()
-    assert len(session.live) == 0  # the stop waited for the start, then undeclared all three
+    assert len(session.live) == 0  # the stop waited for the start, then undeclared all of them
     rec.start()
-    assert len(session.live) == 3
+    assert len(session.live) == 4  # state, events, accepted, course: one recording's
     rec.stop()
     assert len(session.live) == 0 and len(list(tmp_path.glob("*.mcap"))) == 2

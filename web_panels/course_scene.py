@@ -18,6 +18,7 @@ START_RGB = (40, 190, 90)
 KERB_RGB = (120, 120, 120)
 BOX_RGB = (230, 190, 20)
 LIFT_M = 0.006  # above the floor grid
+START_LINE_HALF_M = 2.0  # the start line drawn across the reset pose, either side of the robot
 
 
 def _segments(pairs) -> np.ndarray:
@@ -56,7 +57,7 @@ class CourseScene:
             self.nodes.append(scene.add_line_segments(f"{root}/finish", points=_segments([(f.a, f.b)]), colors=FINISH_RGB,
                                                       thickness=6.0, thickness_units="screen"))
         # The start line: across the robot's reset pose (the origin, facing +x).
-        self.nodes.append(scene.add_line_segments(f"{root}/start", points=_segments([((0.0, -1.5), (0.0, 1.5))]),
+        self.nodes.append(scene.add_line_segments(f"{root}/start", points=_segments([((0.0, -START_LINE_HALF_M), (0.0, START_LINE_HALF_M))]),
                                                   colors=START_RGB, thickness=6.0, thickness_units="screen"))
         if course.bounds is not None:
             b = course.bounds
