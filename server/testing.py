@@ -150,6 +150,17 @@ def running_service(extra: list[str] | None = None, stop_within_s: float = 5.0):
         assert took < stop_within_s, f"launcher took {took:.1f} s to stop:\n{s.logs()}"
 
 
+def wait_for(pred, timeout_s: float, step_s: float = 0.05):
+    """pred()'s first truthy value within timeout_s (polled every step_s), else its last value."""
+    deadline = time.monotonic() + timeout_s
+    while time.monotonic() < deadline:
+        value = pred()
+        if value:
+            return value
+        time.sleep(step_s)
+    return pred()
+
+
 def events_since(service: Service, after_seq: int) -> list:
     return service.client.get("/api/events", params={"after_seq": after_seq, "limit": 500}).json()
 

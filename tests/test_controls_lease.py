@@ -8,7 +8,7 @@ import time
 import pytest
 
 from server.lease import ControlLease, LeaseRefused
-from server.testing import Service, launch_chromium
+from server.testing import Service, launch_chromium, wait_for
 
 
 class Clock:
@@ -61,14 +61,7 @@ def service():
         assert s.stop() < 5.0
 
 
-def _wait(pred, timeout_s: float, step_s: float = 0.05):
-    deadline = time.monotonic() + timeout_s
-    while time.monotonic() < deadline:
-        value = pred()
-        if value:
-            return value
-        time.sleep(step_s)
-    return pred()
+_wait = wait_for  # server/testing.py
 
 
 def test_over_rest_a_second_dashboard_is_refused_and_scripts_are_not_leased(service):

@@ -8,7 +8,7 @@ import time
 
 import pytest
 
-from server.testing import Service, launch_chromium
+from server.testing import Service, launch_chromium, wait_for
 
 
 @pytest.fixture(scope="module")
@@ -21,14 +21,7 @@ def service():
         assert s.stop() < 5.0
 
 
-def _wait(pred, timeout_s: float, step_s: float = 0.05):
-    deadline = time.monotonic() + timeout_s
-    while time.monotonic() < deadline:
-        value = pred()
-        if value:
-            return value
-        time.sleep(step_s)
-    return pred()
+_wait = wait_for  # server/testing.py
 
 
 def test_a_keyboard_lap_of_the_stop_box_shows_the_timer_gates_and_summary(service):

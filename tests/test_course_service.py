@@ -9,7 +9,7 @@ import time
 import pytest
 import zenoh
 
-from server.testing import events_since, last_event_seq, running_service
+from server.testing import events_since, last_event_seq, running_service, wait_for
 from twin.bus import Topics, zenoh_config
 
 pytestmark = pytest.mark.io
@@ -21,14 +21,7 @@ def service():
         yield s
 
 
-def _wait(pred, timeout_s: float, step_s: float = 0.05):
-    deadline = time.monotonic() + timeout_s
-    while time.monotonic() < deadline:
-        value = pred()
-        if value:
-            return value
-        time.sleep(step_s)
-    return pred()
+_wait = wait_for  # server/testing.py
 
 
 def test_the_courses_are_served_with_their_geometry(service):

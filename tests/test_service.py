@@ -14,7 +14,7 @@ import pytest
 import websockets
 import zenoh
 
-from server.testing import REPO, Service, events_since, free_port, last_event_seq, running_service
+from server.testing import REPO, Service, events_since, free_port, last_event_seq, running_service, wait_for
 from twin.bus import Topics, zenoh_config
 from twin.contract import STATE_SCHEMA_VERSION
 
@@ -27,14 +27,7 @@ def service(request):
         yield s
 
 
-def _wait(pred, timeout_s: float, step_s: float = 0.05):
-    deadline = time.monotonic() + timeout_s
-    while time.monotonic() < deadline:
-        value = pred()
-        if value:
-            return value
-        time.sleep(step_s)
-    return pred()
+_wait = wait_for  # server/testing.py
 
 
 def test_health_reports_online_with_a_fresh_state(service):
