@@ -57,7 +57,7 @@ class FoxgloveLive:
 
     def _run(self) -> None:
         model, course, next_scene = None, None, 0.0
-        clock = 0.0
+        clock, sent = 0.0, None
         while not self._stop.wait(1.0 / TF_HZ):
             clock += 1.0 / TF_HZ
             if clock >= next_scene:
@@ -70,7 +70,8 @@ class FoxgloveLive:
                 next_scene = clock + SCENE_EVERY_S
             with self._lock:
                 raw = self._latest
-            if self.robot is not None and raw is not None:
+            if self.robot is not None and raw is not None and raw is not sent:  # a frame per new state, never one twice
+                sent = raw
                 try:
                     self.tf.log(self.robot.transforms(json.loads(raw), every=True))
                 except (ValueError, KeyError):

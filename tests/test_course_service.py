@@ -40,18 +40,24 @@ def test_a_lap_of_the_stop_box_ridden_over_rest_is_timed_gated_and_finished(serv
     st = service.client.get("/api/course").json()
     assert st["active"] and st["gates_passed"] == 0 and st["lap_t_s"] < 2.0
     assert service.state()["base"]["pos_m"][0] < 0.5  # reset to the start line
-    # Ride in, brake into the box (x 21-23 m), stand still.
+    # Ride in along the line y = 0 (a rider steers back to it, + is left), brake into the box
+    # (x 21-23 m, y within 1 m), stand still.
+    def ride(throttle):
+        s = service.state()
+        steer = max(-1.0, min(1.0, -0.5 * s["base"]["pos_m"][1] - 1.5 * s["yaw_rad"])) if s["v_ox_mps"] > 0.3 else 0.0
+        service.client.post("/api/rider", json={"throttle": throttle, "steer": steer})
+        time.sleep(0.05)
+        return s
+
     deadline = time.monotonic() + 40.0
-    while time.monotonic() < deadline and service.state()["base"]["pos_m"][0] < 20.2:
-        service.client.post("/api/rider", json={"throttle": 0.8})
-        time.sleep(0.05)
-    while time.monotonic() < deadline and service.state()["v_ox_mps"] > 0.03:
-        service.client.post("/api/rider", json={"throttle": -0.6})
-        time.sleep(0.05)
+    while time.monotonic() < deadline and ride(0.8)["base"]["pos_m"][0] < 20.2:
+        pass
+    while time.monotonic() < deadline and ride(-0.6)["v_ox_mps"] > 0.03:
+        pass
     assert _wait(lambda: not service.client.get("/api/course").json()["active"], 10.0)
     st = service.client.get("/api/course").json()
     assert st["finished"] and st["gates_passed"] == 1 and st["cones_touched"] == 0
-    assert st["stopped_in_box"] and st["completed"], st
+    assert st["stopped_in_box"] and st["completed"], (st, service.state()["base"]["pos_m"])
     assert 10.0 < st["lap_time_s"] < 60.0
     kinds = [e["type"] for e in events_since(service, seq)]
     assert "course_start" in kinds and "course_gate" in kinds and "course_finish" in kinds

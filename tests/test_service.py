@@ -12,6 +12,7 @@ import time
 import httpx
 import pytest
 import websockets
+import websockets.exceptions
 import zenoh
 
 from server.testing import REPO, Service, events_since, free_port, last_event_seq, running_service, wait_for

@@ -206,7 +206,8 @@ $("pad-zero").onclick = () => { remotePad.set(0, 0, false); $("rsteer").value = 
 // ---- the 20 Hz command stream (sent by a Web Worker, see sender.js) ------------------------
 const sender = new Worker("sender.js");
 sender.postMessage({ token: token(), driver: DRIVER });
-sender.onmessage = (e) => { const er = e.data.error; if (er && er.status === 401) askForToken();
+sender.onmessage = (e) => { if (e.data.controls) { pollControls(); return; }
+  const er = e.data.error; if (er && er.status === 401) askForToken();
   if (er && er.status === 409 && String(er.detail).startsWith(WATCHING)) { pollControls(); return; }
   if (er) showError(er.status ? `${describe(er.status)}: ${er.detail}` : `Network error on ${er.path}: ${er.detail}. Is the server running?`); };
 let lastTick = performance.now();
@@ -300,7 +301,13 @@ async function pollControls() {
 }
 setInterval(pollControls, 500);
 $("take-over").onclick = async () => { if (await post("/api/controls/take", {})) pollControls(); };
-$("let-go").onclick = async () => { if (await post("/api/controls/release", {})) pollControls(); };
+// Let go: the streams stop with their neutral commands first, then the sender lets go (sender.js).
+$("let-go").onclick = () => {
+  if (ui.riderWasActive) { sender.postMessage({ kind: "rider", stop: true, final: { path: "/api/rider", body: { lean_rad: 0, throttle: 0, steer: 0 } } }); ui.riderWasActive = false; }
+  $("remote-enabled").checked = false;  // letting go of the remote too, or its stream takes the controls back
+  if (ui.remoteWasEnabled) { sender.postMessage({ kind: "remote", stop: true, final: { path: "/api/remote", body: { enabled: false } } }); ui.remoteWasEnabled = false; }
+  sender.postMessage({ letGo: true });
+};
 // Closing the tab lets go at once (keepalive: the request outlives the page).
 window.addEventListener("pagehide", () => {
   if (ui.controls && ui.controls.holder === "you") {

@@ -5,7 +5,7 @@
 const HZ = 20;
 let current = { rider: null, remote: null };   // {path, body} or null
 let once = [];                                // one-shot commands (the neutral command on release)
-const inflight = { rider: false, remote: false };
+const inflight = { rider: false, remote: false, controls: false };
 let token = null;                             // the page hands it over (sessionStorage is not here)
 let driver = null;                            // this tab's driver id (server/lease.py)
 
@@ -21,6 +21,8 @@ async function post(kind, path, body) {
       let detail = r.statusText;
       try { detail = (await r.json()).detail; } catch (_) { /* not JSON */ }
       postMessage({ error: { status: r.status, path, detail } });
+    } else if (kind === "controls") {
+      postMessage({ controls: true });  // the page shows who drives now
     }
   } catch (e) {
     postMessage({ error: { status: 0, path, detail: e.message } });
@@ -35,13 +37,16 @@ onmessage = (e) => {
   if ("driver" in m) driver = m.driver;
   if (m.stream) current[m.kind] = m.stream;          // keep sending this
   if (m.stop) { current[m.kind] = null; if (m.final) once.push([m.kind, m.final]); }
+  // Let go: after the neutral commands queued before it, or one arriving late takes the controls again.
+  if (m.letGo) once.push(["controls", { path: "/api/controls/release", body: {} }]);
 };
 
 setInterval(() => {
   // A one-shot waits while its kind has a request in flight: post() would drop it, and the
   // neutral command on release is the one that must arrive (a slow POST under load lost it).
-  once = once.filter(([kind, final]) => {
+  once = once.filter(([kind, final], i) => {
     if (inflight[kind]) return true;
+    if (kind === "controls" && (inflight.rider || inflight.remote || i > 0)) return true;  // the last word
     post(kind, final.path, final.body);
     return false;
   });
