@@ -6,7 +6,7 @@ import json
 
 import pytest
 
-from bench import campaign, flood, latency, load, loop, memory, plant, recording
+from bench import campaign, flood, latency, load, loop, memory, physics, plant, recording
 from bench.common import RESULTS
 
 
@@ -78,3 +78,14 @@ def test_plant_benchmark_compares_the_split_plant_with_the_in_process_one():
     assert data["identical_states"] is True  # lock-step: the split run is the in-process run
     assert res["inprocess_rtf"] > 0 and res["process_rtf"] > 0
     assert res["control_tick_round_trip"]["n"] == pytest.approx(600 * res["sim_s"], rel=0.02)
+
+
+def test_physics_benchmark_steps_each_plant_in_the_thread_pool_exactly_as_alone():
+    physics.run(short=True)
+    data = _result("physics")
+    assert [row["n"] for row in data["sizes"]] == [1, 4, 16]
+    for row in data["sizes"]:
+        for name in ("serial", "threads", "rollout"):
+            assert row[name]["us_per_robot_tick"] > 0 and row[name]["batch_sim_s_per_wall_s"] > 0
+        # Each plant owns its MjData in the pool: the batch changes nothing in any plant's states.
+        assert row["threads"]["max_abs_qpos_diff_from_serial"] == 0.0
