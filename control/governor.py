@@ -53,7 +53,6 @@ from control.locomotion import running_gains
 N_OUT = 3  # roll, tan(delta_r), delta_r_dot
 # A reference is reported limited when it is this far short of its request (rad, m, m/s): below, sensor noise.
 LIMITED_TOLERANCE = (0.005, 0.001, 0.005)
-OUTSIDE_STEPS = (1 / 16, 1 / 8, 1 / 4, 1 / 2, 1.0)  # outside the set: the shares of a reference tried toward 0
 
 
 def expm(a: np.ndarray) -> np.ndarray:
@@ -354,9 +353,7 @@ class Governor:
         is toward 0 too), whichever least violates the set, summed over the rows (violation). Never a
         larger reference outside it."""
         best, best_v = violation(base, room), vj
-        # Steps toward 0 on a geometric grid, the smallest first: a jump's own transient (the servo,
-        # the rear steer's rate) can outweigh what it brings back, a small step's cannot.
-        cands = [vj * (1.0 - f) for f in OUTSIDE_STEPS]
+        cands = [0.5 * vj, 0.0]
         if abs(rj) < abs(vj) and rj * vj >= 0.0:
             cands.append(rj)
         for cand in cands:

@@ -174,33 +174,3 @@ def test_outside_the_set_a_request_back_toward_zero_is_taken():
     assert not gov.status.admissible
     assert abs(gov.v_applied[1]) <= 0.5 * 0.033 + 1e-9  # at least half-way back (held at 0.033 by the worst row)
     assert gov.v_applied[0] == pytest.approx(0.3)  # the steer asked for is not a move toward 0: not taken over
-
-
-def test_outside_the_set_the_remotes_lean_is_eased_off_in_a_small_step_where_a_jump_would_not_do():
-    """Riderless in a full-steer turn with the remote's lean held, the rear steer past its bound
-    (taken from such a ride; the remote has just reversed its steer). Taking P1yd half-way or all
-    the way back adds a transient of the rear steer that outweighs what it brings back, so with only
-    those moves P1yd was held and the rear steer wound on to its clamp. A small step back lowers the
-    summed violation and is taken."""
-    from control.governor import violation
-    from twin.twin import Twin
-
-    gov = Twin(rider=False).controller.governor
-    gov.reset()
-    v_mps = 1.227
-    x0 = np.array([0.0098, -0.3997, -0.7474, -0.2413])
-    gov.d_slow_mps2 = 0.0191
-    held = np.array([-0.24, -0.0557, 0.0])
-    i = gov.bin_of(v_mps)
-
-    def summed(v):
-        return violation(gov.pair_free[i] @ x0 + gov.pair_ref[i] @ v + gov.pair_dist[i] * gov.held_center_mps2(), gov.pair_room[i])
-
-    before = summed(held)
-    assert before > 0.0  # outside the set
-    for jump in (0.5 * held[1], 0.0):
-        assert summed(np.array([held[0], jump, 0.0])) > before
-    gov.v_applied = held.copy()
-    gov.step(v_mps, x0, np.array([0.3, -0.0666, -0.0012]), C.governor.period_s)
-    assert abs(0.5 * held[1]) < abs(gov.v_applied[1]) < abs(held[1])  # eased, not held, not jumped
-    assert summed(gov.v_applied) < before
