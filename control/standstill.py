@@ -1,6 +1,6 @@
 """Standstill balance: the E2PMD-LIP with DCM feedback (paper Sec. IV-A).
 
-Sign conventions (shared/notes/MODEL_NOTES.md): y is to the left; P1y is the
+Sign conventions (docs/MODEL.md): y is to the left; P1y is the
 lateral displacement of the E2PMD-LIP point mass from the support line,
 P1y = -l_eq sin(phi_b) for MuJoCo's roll phi_b about +x. u is the lateral
 acceleration of the support under the mass (+y).

@@ -78,8 +78,8 @@ class PlantServer:
     """A MujocoBackend served on the plant topics. Every message is checked; a bad one is logged and
     answered with an error, and changes nothing.
 
-    Zenoh's callbacks only queue what arrives (never block or call Zenoh in them:
-    shared/notes/PITFALLS.md); `serve()` handles it on the calling thread, in arrival order.
+    Zenoh's callbacks only queue what arrives (they run on Zenoh's own threads: blocking or
+    calling Zenoh there stalls the session); `serve()` handles it on the calling thread, in arrival order.
     """
 
     def __init__(self, session: zenoh.Session, backend: MujocoBackend, topics: Topics) -> None:

@@ -150,7 +150,7 @@ class TwinService:
         self.footprint = footprint_m(self.twin.model)  # the course scorer's outline of the robot
         self._end_lap("a new plant")
 
-    # -- Zenoh callbacks: never block, never call Zenoh (shared/notes/PITFALLS.md) ----------
+    # -- Zenoh callbacks: never block, never call Zenoh (they run on Zenoh's own threads) ---
     def _on_command(self, sample) -> None:
         key = str(sample.key_expr)
         with self._pending_lock:

@@ -2,8 +2,7 @@
 
 Nothing in this module is a typed-in physical number: every value is read from
 a compiled ``mujoco.MjModel`` in its ``home`` keyframe (standstill pose, rider
-upright). The E2PMD-LIP reading used throughout (../../docs and
-../../shared/notes/MODEL_NOTES.md):
+upright). The E2PMD-LIP reading used throughout (docs/MODEL.md):
 
     l_eq = (I_x + m h^2) / (m h),   omega = sqrt(g / l_eq),
 
