@@ -42,16 +42,36 @@ def test_a_keyboard_lap_of_the_stop_box_shows_the_timer_gates_and_summary(servic
         assert _wait(lambda: service.client.get("/api/course").json().get("course") == "stop_box", 5.0)
         assert page.evaluate("document.activeElement.id") == "joystick"  # the arrow keys drive from here
         assert _wait(lambda: page.text_content("#lap-gates") == "0/1", 5.0)
-        # The scripted ride: hold ↑ until the box is near, then ↓ until the robot stands still.
+        # The scripted ride: hold ↑ until the box is near, then ↓ until the robot stands still,
+        # tapping ← or → as a rider does to keep to the line y = 0 (the box is 1 m either side).
+        steering = {"key": None}
+
+        def keep_to_the_line():
+            s = service.state()
+            y, yaw = s["base"]["pos_m"][1], s["yaw_rad"]
+            want = None
+            if s["v_ox_mps"] > 0.3 and abs(y) > 0.2:
+                want = "ArrowRight" if y > 0 and yaw > -0.05 else "ArrowLeft" if y < 0 and yaw < 0.05 else None
+            if want != steering["key"]:
+                if steering["key"]:
+                    page.keyboard.up(steering["key"])
+                if want:
+                    page.keyboard.down(want)
+                steering["key"] = want
+            time.sleep(0.05)
+            return s
+
         page.keyboard.down("ArrowUp")
         deadline = time.monotonic() + 60.0
-        while time.monotonic() < deadline and service.state()["base"]["pos_m"][0] < 20.3:
-            time.sleep(0.05)
+        while time.monotonic() < deadline and keep_to_the_line()["base"]["pos_m"][0] < 20.3:
+            pass
         page.keyboard.up("ArrowUp")
         assert page.text_content("#lap-gates") == "1/1"  # the approach gate at 10 m, passed on the way
         page.keyboard.down("ArrowDown")
-        while time.monotonic() < deadline and service.state()["v_ox_mps"] > 0.03:
-            time.sleep(0.05)
+        while time.monotonic() < deadline and keep_to_the_line()["v_ox_mps"] > 0.03:
+            pass
+        if steering["key"]:
+            page.keyboard.up(steering["key"])
         page.keyboard.up("ArrowDown")
         assert _wait(lambda: not page.is_hidden("#lap-summary"), 10.0), service.client.get("/api/course").json()
         st = service.client.get("/api/course").json()
