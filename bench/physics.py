@@ -6,8 +6,8 @@ rear wheel driven, stepped closed-loop in the twin's rhythm: 2 physics steps (1 
 tick, the controls written between ticks. Candidates, measured in the same run on the same plants:
 
 - `serial`: one Python loop over the robots calling `mujoco.mj_step`: the physics floor per core.
-- `threads`: the same loop split over a thread pool, one slice of robots per thread; the batch
-  scales only if `mj_step` releases the GIL.
+- `threads`: `twin.batch.PlantBatch`, the same loop split over a thread pool, one slice of robots
+  per thread; the batch scales only if `mj_step` releases the GIL.
 - `rollout`: `mujoco.rollout.Rollout` (MuJoCo's own C++ pool, persistent per-thread `MjData`), one
   call per tick with nstep=2, the state and the solver's warm start carried from tick to tick.
 
@@ -20,13 +20,13 @@ from __future__ import annotations
 
 import os
 import time
-from concurrent.futures import ThreadPoolExecutor
 
 import mujoco
 import numpy as np
 from mujoco import rollout
 
 from bench.common import write
+from twin.batch import PlantBatch
 from twin.campaign.ride import vary_plant
 from twin.model.loader import load_model
 
@@ -74,20 +74,11 @@ def run_serial(models, ticks: int, datas=None) -> float:
 
 
 def run_threads(models, ticks: int, nthread: int, datas=None) -> float:
-    datas = _datas(models) if datas is None else datas
-    slices = [range(j, len(models), nthread) for j in range(nthread)]
-
-    def work(sl, u):
-        for i in sl:
-            datas[i].ctrl[:] = u[i]
-            for _ in range(STEPS_PER_TICK):
-                mujoco.mj_step(models[i], datas[i])
-
-    with ThreadPoolExecutor(nthread) as pool:
+    """twin.batch.PlantBatch with `nthread` threads whatever N (the pool's cost shows at small N)."""
+    with PlantBatch(models, _datas(models) if datas is None else datas, threads=nthread, min_per_thread=1) as batch:
         t0 = time.perf_counter()
         for k in range(ticks):
-            u = _controls(models, k)
-            list(pool.map(work, slices, [u] * nthread))
+            batch.step(_controls(models, k), STEPS_PER_TICK)
         return time.perf_counter() - t0
 
 
