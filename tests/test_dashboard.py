@@ -46,7 +46,19 @@ def _close(service, pg) -> None:
     if not pg.is_closed():
         driver = pg.evaluate("() => sessionStorage.getItem('koraidon-driver')")
         pg.close()
-        service.client.post("/api/controls/release", json={}, headers={"x-koraidon-driver": driver})
+        # A command the page sent just before it closed can reach the API after the release, on its
+        # own connection: let go until the controls have stayed free for 0.5 s.
+        headers = {"x-koraidon-driver": driver}
+        free_since = None
+        deadline = time.monotonic() + 5.0
+        while time.monotonic() < deadline:
+            holder = service.client.post("/api/controls/release", json={}, headers=headers).json()["holder"]
+            now = time.monotonic()
+            free_since = (free_since or now) if holder == "none" else None
+            if free_since is not None and now - free_since >= 0.5:
+                return
+            time.sleep(0.1)
+        raise AssertionError("the closed page's controls were never free")
 
 
 @pytest.fixture
