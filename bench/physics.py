@@ -28,7 +28,6 @@ from mujoco import rollout
 from bench.common import write
 from twin.batch import PlantBatch
 from twin.campaign.ride import vary_plant
-from twin.model.loader import load_model
 
 STEPS_PER_TICK = 2  # the twin: physics at 1 kHz, the controller at 500 Hz
 SIZES = (1, 4, 16, 64, 256)
@@ -36,12 +35,7 @@ SIZES = (1, 4, 16, 64, 256)
 
 def plants(n: int) -> list[mujoco.MjModel]:
     """n models varied as the campaign varies them (twin/campaign/ride.py)."""
-    out = []
-    for i in range(n):
-        p = vary_plant("cautious", True, 1000 + i)
-        out.append(load_model(rider=True, rider_mass_kg=p.rider_mass_kg, terrain=p.terrain,
-                              cog_height_offset_m=p.cog_height_offset_m, terrain_angle_rad=p.terrain_angle_rad))
-    return out
+    return [vary_plant("cautious", True, 1000 + i).model() for i in range(n)]
 
 
 def _datas(models) -> list[mujoco.MjData]:

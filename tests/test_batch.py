@@ -8,18 +8,12 @@ import pytest
 
 from twin.batch import PlantBatch
 from twin.campaign.ride import vary_plant
-from twin.model.loader import load_model
 
 pytestmark = pytest.mark.sim  # simulation only: `make test` runs these files in parallel (Makefile)
 
 
 def _plants(n: int) -> list:
-    out = []
-    for i in range(n):
-        p = vary_plant("aggressive", True, 500 + i)
-        out.append(load_model(rider=True, rider_mass_kg=p.rider_mass_kg, terrain=p.terrain,
-                              cog_height_offset_m=p.cog_height_offset_m, terrain_angle_rad=p.terrain_angle_rad))
-    return out
+    return [vary_plant("aggressive", True, 500 + i).model() for i in range(n)]
 
 
 def _controls(models, tick: int) -> np.ndarray:

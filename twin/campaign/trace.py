@@ -17,6 +17,7 @@ from pathlib import Path
 
 from control.config import ControlConfig
 from twin.actuators import ActuatorLimits
+from twin.model.loader import load_model
 from twin.sensors import SensorConfig
 from twin.twin import Twin
 
@@ -47,6 +48,11 @@ class Plant:
     law: str = "paper"  # the controller's locomotion law (control/config.py LOCOMOTION_LAWS)
     controller: str = "protected"  # the named controller (control/config.py CONTROLLERS)
     actuator_limits: bool = True  # the motor limits of twin/actuators.py (defaults) in the plant
+
+    def model(self):
+        """The plant's compiled `MjModel` alone (its rider, mass, CoG and terrain), for batched physics."""
+        return load_model(rider=self.rider, rider_mass_kg=self.rider_mass_kg, terrain=self.terrain,
+                          cog_height_offset_m=self.cog_height_offset_m, terrain_angle_rad=self.terrain_angle_rad)
 
     def build(self, control: ControlConfig | None = None) -> Twin:
         """The twin of this plant. `control`: another controller configuration (an ablation; a

@@ -210,6 +210,15 @@ sender.onmessage = (e) => { if (e.data.controls) { pollControls(); return; }
   const er = e.data.error; if (er && er.status === 401) askForToken();
   if (er && er.status === 409 && String(er.detail).startsWith(WATCHING)) { pollControls(); return; }
   if (er) showError(er.status ? `${describe(er.status)}: ${er.detail}` : `Network error on ${er.path}: ${er.detail}. Is the server running?`); };
+// A stream stops with its neutral command, which the sender makes sure arrives.
+function stopRider() {
+  sender.postMessage({ kind: "rider", stop: true, final: { path: "/api/rider", body: { lean_rad: 0, throttle: 0, steer: 0 } } });
+  ui.riderWasActive = false;
+}
+function stopRemote() {
+  sender.postMessage({ kind: "remote", stop: true, final: { path: "/api/remote", body: { enabled: false } } });
+  ui.remoteWasEnabled = false;
+}
 let lastTick = performance.now();
 setInterval(() => {
   const now = performance.now(), dt = (now - lastTick) / 1000;
@@ -219,16 +228,14 @@ setInterval(() => {
     sender.postMessage({ kind: "rider", stream: { path: "/api/rider", body: { lean_rad: rider.lean, throttle: rider.throttle, steer: rider.steer } } });
     ui.riderWasActive = true;
   } else if (ui.riderWasActive) {
-    sender.postMessage({ kind: "rider", stop: true, final: { path: "/api/rider", body: { lean_rad: 0, throttle: 0, steer: 0 } } });
-    ui.riderWasActive = false;
+    stopRider();
   }
   const enabled = $("remote-enabled").checked;
   if (!ui.riderPresent && ui.online && enabled) {
     sender.postMessage({ kind: "remote", stream: { path: "/api/remote", body: { p1yd_m: remote.p1yd, throttle: remote.throttle, steer: remote.steer, enabled: true } } });
     ui.remoteWasEnabled = true;
   } else if (ui.remoteWasEnabled) {
-    sender.postMessage({ kind: "remote", stop: true, final: { path: "/api/remote", body: { enabled: false } } });
-    ui.remoteWasEnabled = false;
+    stopRemote();
   }
 }, 1000 / STREAM_HZ);
 
@@ -303,9 +310,9 @@ setInterval(pollControls, 500);
 $("take-over").onclick = async () => { if (await post("/api/controls/take", {})) pollControls(); };
 // Let go: the streams stop with their neutral commands first, then the sender lets go (sender.js).
 $("let-go").onclick = () => {
-  if (ui.riderWasActive) { sender.postMessage({ kind: "rider", stop: true, final: { path: "/api/rider", body: { lean_rad: 0, throttle: 0, steer: 0 } } }); ui.riderWasActive = false; }
+  if (ui.riderWasActive) stopRider();
   $("remote-enabled").checked = false;  // letting go of the remote too, or its stream takes the controls back
-  if (ui.remoteWasEnabled) { sender.postMessage({ kind: "remote", stop: true, final: { path: "/api/remote", body: { enabled: false } } }); ui.remoteWasEnabled = false; }
+  if (ui.remoteWasEnabled) stopRemote();
   sender.postMessage({ letGo: true });
 };
 // Closing the tab lets go at once (keepalive: the request outlives the page).
