@@ -35,8 +35,9 @@ def _pose(pos, quat_wxyz) -> fm.Pose:
 
 
 def _stamp(t_s: float) -> fm.Timestamp:
-    sec = int(t_s // 1)
-    return fm.Timestamp(sec=max(sec, 0), nsec=int(round((t_s - sec) * 1e9)) % 1_000_000_000)
+    # Round the whole time to ns first: t = 1.9999999999 (sums of 0.01 s) is 2 s 0 ns, not 1 s 0 ns.
+    sec, nsec = divmod(max(int(round(t_s * 1e9)), 0), 1_000_000_000)
+    return fm.Timestamp(sec=sec, nsec=nsec)
 
 
 class RobotFoxglove:

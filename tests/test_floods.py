@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import asyncio
 import json
+import socket
 import time
 
 import httpx
@@ -31,19 +32,42 @@ def test_client_buckets_are_per_connection_and_refill():
     assert c.take(("127.0.0.1", 1), 0.2)
 
 
+def _pipelined(sock, host: str, n: int) -> list[tuple[int, dict, bytes]]:
+    """Send n GETs of /api/limits at once on one connection (HTTP/1.1 pipelining) and read the n
+    answers. At once, so the client's rate is past the limit however slowly the host answers: one
+    request after another from Python, each waiting for its answer, may stay under 200 per second."""
+    sock.sendall(f"GET /api/limits HTTP/1.1\r\nHost: {host}\r\n\r\n".encode() * n)
+    buf, answers = b"", []
+    while len(answers) < n:
+        while b"\r\n\r\n" not in buf:
+            chunk = sock.recv(65536)
+            assert chunk, f"connection closed after {len(answers)} of {n} answers"
+            buf += chunk
+        head, buf = buf.split(b"\r\n\r\n", 1)
+        status_line, *lines = head.decode("latin-1").split("\r\n")
+        headers = {k.strip().lower(): v.strip() for k, v in (ln.split(":", 1) for ln in lines)}
+        length = int(headers.get("content-length", "0"))
+        while len(buf) < length:
+            chunk = sock.recv(65536)
+            assert chunk, "connection closed inside a body"
+            buf += chunk
+        answers.append((int(status_line.split()[1]), headers, buf[:length]))
+        buf = buf[length:]
+    return answers
+
+
 def test_rest_answers_429_with_retry_after_past_the_per_client_rate_and_recovers(service):
-    with httpx.Client(base_url=service.base, timeout=5.0) as c:
-        refused = None
-        for _ in range(int(RATE_PER_S * 10)):
-            r = c.get("/api/limits")
-            if r.status_code == 429:
-                refused = r
-                break
-        assert refused is not None, "never limited"
-        assert refused.headers.get("retry-after") == "1" and "too many requests" in refused.json()["detail"]
+    host = service.base.removeprefix("http://")
+    addr, port = host.rsplit(":", 1)
+    with socket.create_connection((addr, int(port)), timeout=10.0) as sock:
+        answers = _pipelined(sock, host, int(RATE_PER_S * 2))
+        statuses = [a[0] for a in answers]
+        assert statuses[0] == 200 and 429 in statuses, "never limited"
+        _, headers, body = answers[statuses.index(429)]
+        assert headers.get("retry-after") == "1" and "too many requests" in json.loads(body)["detail"]
         assert service.state()["t"] > 0  # another connection is served meanwhile
         time.sleep(1.1)
-        assert c.get("/api/limits").status_code == 200
+        assert _pipelined(sock, host, 1)[0][0] == 200
 
 
 def test_websocket_handshakes_past_the_rate_get_429_and_its_messages_are_limited(service):

@@ -99,9 +99,25 @@ def test_foxglove_live_streams_the_robots_frames_and_its_scene_for_the_3d_panel(
         assert channels["/tf"]["schemaName"] == "foxglove.FrameTransforms"
         tfs = [decoder(channels["/tf"]).FromString(m) for m in got[1]]
         stamps = [t.transforms[0].timestamp.seconds + 1e-9 * t.transforms[0].timestamp.nanos for t in tfs]
-        assert len(tfs) >= 20 and all(b > a for a, b in zip(stamps, stamps[1:])), stamps  # the frames follow the live state
+        back = [(i, a, b) for i, (a, b) in enumerate(zip(stamps, stamps[1:])) if not b > a]
+        assert len(tfs) >= 20 and not back, (len(tfs), back[:5])  # the frames follow the live state
         assert {"torso", "rear_wheel", "front_wheel", "lf_upper", "neck"} <= {t.child_frame_id for t in tfs[-1].transforms}
         scenes = [decoder(channels["/scene"]).FromString(m) for m in got[2]]
         assert scenes and any(e.id == "robot/torso" and e.frame_locked for sc in scenes for e in sc.entities)
     finally:
         assert s.stop() < 5.0
+
+
+def test_a_time_a_hair_below_a_whole_second_is_stamped_as_that_second_not_one_earlier():
+    """Sums of 0.01 s steps land a hair below whole seconds: 1.9999999999 is 2 s 0 ns, not 1 s 0 ns,
+    which would run Foxglove's timeline back by a second."""
+    from server.foxglove_scene import _stamp
+
+    t = 2.0 - 1e-10
+    st = _stamp(t)
+    assert (st.sec, st.nsec) == (2, 0)
+    st = _stamp(1.25)
+    assert (st.sec, st.nsec) == (1, 250_000_000)
+    stamps = [_stamp(k * 0.01 + 1e-12 * (k % 3 - 1)) for k in range(1, 400)]
+    ns = [s.sec * 1_000_000_000 + s.nsec for s in stamps]
+    assert all(b > a for a, b in zip(ns, ns[1:]))
