@@ -22,9 +22,9 @@ def run(short: bool = False) -> dict:
     round_trips: list[float] = []
     exchange = there.backend._exchange
 
-    def timed(*args):
+    def timed(*args, **kwargs):
         t0 = time.perf_counter()
-        out = exchange(*args)
+        out = exchange(*args, **kwargs)
         round_trips.append(time.perf_counter() - t0)
         return out
 

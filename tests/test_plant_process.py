@@ -71,7 +71,8 @@ def test_the_robot_topics_carry_only_robot_level_fields(process_twin):
     assert set(cmd) == set(COMMAND_FIELDS) | {"joint_targets_rad"}
     sample = next(m["sensors"] for m in seen["sensors"] if m["sensors"] is not None)
     assert set(sample) == set(SENSOR_FIELDS) | {"imu_quat_wxyz", "imu_gyro_rps", "imu_accel_mps2", "joint_pos_rad"}
-    assert all(set(m) == {"seq", "commands", "steps", "measure"} for m in seen["commands"])
+    assert all(set(m) == {"seq", "commands", "steps", "measure", "truth"} for m in seen["commands"])  # the last three: lock-step only
+    assert all(set(m) == {"seq", "t", "sensors"} for m in seen["sensors"])  # no simulator truth on the robot's topic
 
 
 BAD_COMMANDS = [
@@ -81,6 +82,7 @@ BAD_COMMANDS = [
     json.dumps({"seq": 10**6, "steps": -1}).encode(),
     json.dumps({"seq": 10**6, "steps": 10**9}).encode(),
     json.dumps({"seq": 10**6, "steps": 1, "measure": "yes"}).encode(),
+    json.dumps({"seq": 10**6, "steps": 1, "truth": 1}).encode(),
     json.dumps({"seq": 10**6, "steps": 1, "commands": {"front_steer_rad": 0.0}}).encode(),
     json.dumps({"seq": 10**6, "steps": 1, "commands": {"front_steer_rad": 1e400, "rear_steer_rad": 0.0,
                                                         "rear_wheel_torque_nm": 0.0, "joint_targets_rad": {}}}).encode(),

@@ -98,6 +98,11 @@ class Topics:
         return f"{self.prefix}/sim/plant"
 
     @property
+    def sim_truth(self) -> str:
+        """A simulated plant's truth at the end of a twin step, when its last commands ask for it."""
+        return f"{self.prefix}/sim/truth"
+
+    @property
     def cmd_any(self) -> str:
         return f"{self.prefix}/cmd/**"
 
@@ -150,6 +155,10 @@ def zenoh_config(listen: list[str] | None = None, connect: list[str] | None = No
     c.insert_json5("scouting/multicast/enabled", "false")
     c.insert_json5("scouting/gossip/enabled", "false")
     c.insert_json5("listen/endpoints", json.dumps(listen or []))
+    # Send each message at once: Zenoh's batching holds a message up to 1 ms for company, which the
+    # plant's lock-step round trip (twin/plant.py, one per control tick) pays twice per tick; our
+    # rates (at most 1000 messages/s, under a flood) need no batching.
+    c.insert_json5("transport/link/tx/queue/batching/enabled", "false")
     if connect:
         c.insert_json5("connect/endpoints", json.dumps(connect))
         c.insert_json5("connect/timeout_ms", "-1")

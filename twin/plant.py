@@ -87,6 +87,7 @@ class PlantServer:
         self.closed = threading.Event()
         self._inbox: queue.SimpleQueue = queue.SimpleQueue()
         self._pub = session.declare_publisher(topics.robot_sensors)
+        self._truth_pub = session.declare_publisher(topics.sim_truth)
         self._sub = session.declare_subscriber(topics.robot_commands, lambda s: self._inbox.put(("commands", s.payload.to_bytes())))
         self._queryable = session.declare_queryable(topics.sim_plant, lambda q: self._inbox.put(("sim", q)))
 
@@ -120,6 +121,9 @@ class PlantServer:
             measure = msg.get("measure", False)
             if not isinstance(measure, bool):
                 raise ValueError("measure must be a bool")
+            truth = msg.get("truth", False)
+            if not isinstance(truth, bool):
+                raise ValueError("truth must be a bool")
             cmd_raw = msg.get("commands")
             cmd = None if cmd_raw is None else commands_from_dict(cmd_raw, self.backend.commanded_joints)
         except (ValueError, TypeError, UnicodeDecodeError) as exc:
@@ -128,7 +132,13 @@ class PlantServer:
         b = self.backend
         b.apply(cmd, steps=steps, measure_after=measure)
         s = b.measure() if measure else None
+        if truth:  # the end of a twin step: what its state needs, on the simulation's own topic
+            self._truth_pub.put(encode({"seq": seq, **self._truth()}))
         return {"seq": seq, "t": b.time_s, "sensors": None if s is None else sensors_to_dict(s)}
+
+    def _truth(self) -> dict:
+        b = self.backend
+        return {"truth": b.truth(), "events": b.drain_events(), "diverged": b.diverged()}
 
     def handle_sim(self, raw: bytes) -> dict:
         try:
@@ -153,7 +163,7 @@ class PlantServer:
                 raise ValueError("force_n must be a list of 3 numbers")
             b.push([finite_number(x) for x in force], finite_number(msg["until_s"]))
         elif op == "truth":
-            return {"ok": True, "truth": b.truth(), "events": b.drain_events(), "diverged": b.diverged()}
+            return {"ok": True, **self._truth()}
         elif op == "close":
             self.closed.set()
         else:
@@ -161,7 +171,7 @@ class PlantServer:
         return {"ok": True, "t": b.time_s}
 
     def close(self) -> None:
-        for entity in (self._queryable, self._sub, self._pub):
+        for entity in (self._queryable, self._sub, self._pub, self._truth_pub):
             entity.undeclare()
 
 
@@ -241,6 +251,8 @@ class ZenohBackend:
         self.session, self.endpoint = session, endpoint
         self._replies: queue.Queue = queue.Queue()
         self._sub = session.declare_subscriber(self.topics.robot_sensors, lambda s: self._replies.put(s.payload.to_bytes()))
+        self._truths: queue.Queue = queue.Queue()
+        self._truth_sub = session.declare_subscriber(self.topics.sim_truth, lambda s: self._truths.put(s.payload.to_bytes()))
         self._pub = session.declare_publisher(self.topics.robot_commands)
         self._seq = 0
         self._sample: Sensors | None = None
@@ -294,30 +306,38 @@ class ZenohBackend:
         self._sim({"op": "push", "force_n": [float(x) for x in force_n], "until_s": float(until_s)})
 
     # -- the robot -----------------------------------------------------------------------
-    def _exchange(self, commands: Commands | None, steps: int, measure: bool) -> Sensors | None:
+    def _exchange(self, commands: Commands | None, steps: int, measure: bool, truth: bool = False) -> Sensors | None:
         self._seq += 1
         self._pub.put(encode({"seq": self._seq, "commands": None if commands is None else commands_to_dict(commands),
-                              "steps": int(steps), "measure": bool(measure)}))
+                              "steps": int(steps), "measure": bool(measure), "truth": truth}))
+        msg = self._answer(self._replies, "commands")
+        self.time_s = float(msg["t"])
+        self._truth = None
+        if truth:
+            out = self._answer(self._truths, "truth")
+            self._truth, self._diverged = out["truth"], out["diverged"]
+            self._events.extend(out["events"])
+        raw_s = msg.get("sensors")
+        return None if raw_s is None else sensors_from_dict(raw_s, LIMB_AND_NECK_JOINTS)
+
+    def _answer(self, inbox: queue.Queue, what: str) -> dict:
+        """The plant's message on inbox for the commands of this seq (others' answers are skipped)."""
         deadline = time.monotonic() + REPLY_TIMEOUT_S
         while True:
             try:
-                raw = self._replies.get(timeout=0.1)
+                raw = inbox.get(timeout=0.1)
             except queue.Empty:
                 if self.proc.poll() is not None:
-                    raise PlantGone(f"the plant process exited with {self.proc.returncode} (commands seq {self._seq})") from None
+                    raise PlantGone(f"the plant process exited with {self.proc.returncode} ({what} seq {self._seq})") from None
                 if time.monotonic() > deadline:
-                    raise PlantGone(f"the plant process is not answering (commands seq {self._seq})") from None
+                    raise PlantGone(f"the plant process is not answering ({what} seq {self._seq})") from None
                 continue
             msg = json.loads(raw)
             if msg.get("seq") != self._seq:
                 continue  # an answer to somebody else's message on the robot topic
             if msg.get("error"):
                 raise ValueError(f"the plant refused the commands: {msg['error']}")
-            break
-        self.time_s = float(msg["t"])
-        self._truth = None
-        raw_s = msg.get("sensors")
-        return None if raw_s is None else sensors_from_dict(raw_s, LIMB_AND_NECK_JOINTS)
+            return msg
 
     def measure(self) -> Sensors:
         if self._sample is not None:
@@ -326,7 +346,9 @@ class ZenohBackend:
         return self._exchange(None, 0, True)
 
     def apply(self, commands: Commands | None, steps: int = 0, measure_after: bool = False) -> None:
-        self._sample = self._exchange(commands, steps, measure_after)
+        # Twin.step's last apply is the one that does not sample ahead: the truth for its state
+        # comes back after it (koraidon/sim/truth), a round trip a step fewer than a truth query.
+        self._sample = self._exchange(commands, steps, measure_after, truth=not measure_after)
 
     # -- truth, for the state --------------------------------------------------------------
     def _fetch_truth(self) -> dict:
@@ -363,6 +385,7 @@ class ZenohBackend:
                 pass
         self._finalizer()
         self._sub.undeclare()
+        self._truth_sub.undeclare()
         self._pub.undeclare()
         if self._own_session:
             self.session.close()
