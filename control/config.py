@@ -157,6 +157,11 @@ class BalanceConfig:
     standstill_support_integrate_below_mps: float = 0.3  # X_s integrates only while |V_s| is below this
     standstill_support_position_max_m: float = 1.5  # anti-windup of X_s (a full 0.3 rad lean needs ~1.2 m)
     standstill_p1yd_free_m: float = 0.005  # the support feedback fades out as |P1yd| grows to this
+    # The standing turn (ours, control/standstill.py): at standstill the grip's (or the remote's) steer
+    # turns the robot in place, the support feedback tracking standstill.standing_turn_support_velocity.
+    standing_turn_rate_rps: float = 0.35  # full steer: a U-turn in 9 s, within the start's 0.2 rad/s in 0.3 s
+    standing_turn_accel_rps2: float = 0.5  # the request's ramp: the support speeds up without a lurch
+    standing_turn_deadband: float = 0.05  # of the steer: 5x the grip sensor's noise, so a resting hand does not turn
     lambda1: float = -4.0  # locomotion poles lambda1, lambda2 (lambda3 = -omega)
     lambda2: float = -5.0
     k_dob_per_s: float = 5.0  # K_DOB of Eq. (V_by_DOB)

@@ -198,6 +198,8 @@ class Controller:
         self.roll_est_rad: float | None = None
         self._p1yd_applied = 0.0
         self.support_x_m = 0.0  # the support's displacement at standstill (standstill.support_feedback)
+        self.standing_turn_rps = 0.0  # the standing turn's yaw-rate request as ramped (_standing_turn)
+        self._x_before_turn_m: float | None = None  # X_s when the standing turn began (_support_feedback)
         self.tau_fore_aft_nm = 0.0
 
     @property
@@ -269,7 +271,8 @@ class Controller:
         mc = self.mode_config
         dcm_m = max(abs(e.p1y_m), abs(e.p1y_m + e.p1y_dot_mps / self.geometry.omega_rps))
         upright = dcm_m < mc.start_dcm_max_m
-        still = abs(e.yaw_rate_rps) < mc.start_yaw_rate_max_rps
+        # A standing turn not yet run out is not still: a start waits until the turn has stopped.
+        still = abs(e.yaw_rate_rps) < mc.start_yaw_rate_max_rps and self._x_before_turn_m is None
         settled = (dcm_m < mc.start_abort_margin * mc.start_dcm_max_m
                    and abs(e.yaw_rate_rps) < mc.start_abort_margin * mc.start_yaw_rate_max_rps)
         v_ox_ground = locomotion.v_ox(self.geometry.r_r_m, self._ground_omega(e), e.delta_r_rad)
@@ -280,6 +283,8 @@ class Controller:
             return mode
         if mode not in (STANDSTILL, SUPPORT):
             self.support_x_m = 0.0
+        if mode != STANDSTILL:
+            self.standing_turn_rps, self._x_before_turn_m = 0.0, None
         if mode == LOCOMOTION and prev_mode != LOCOMOTION:
             self.vef.reset(e.v_by_mps)
             self._fr_active = False  # the front-and-rear law starts afresh (Controller._front_rear_active)
@@ -468,20 +473,39 @@ class Controller:
             # controller the support brought to rest where it stood (standstill.support_feedback).
             self.rear_steer_target_rad = self.modes.standstill_goal(delta_r)
             if self.protected:
-                u += self._support_feedback(e, p1yd, spin, dt_s)
+                u += self._support_feedback(e, p1yd, spin, self._standing_turn(d, mode, dt_s), dt_s)
             tau = standstill.standstill_drive_torque(u, delta_r, self.torque_per_accel)
         tau = max(-c.drive.tau_drive_max_nm, min(c.drive.tau_drive_max_nm, tau))
         return LawOutput(u, 0.0, delta_f, p1yd, tau)
 
-    def _support_feedback(self, e: Estimate, p1yd: float, spin: float, dt_s: float) -> float:
-        """standstill.support_feedback with its conditional integration; the disturbance held still."""
+    def _standing_turn(self, d: inputs.Demand, mode: str, dt_s: float) -> float:
+        """The standing turn's yaw-rate request: the steer at standstill, ramped; none while a start is asked for."""
+        b = self.config.balance
+        steer = max(-1.0, min(1.0, d.steer))
+        beyond = max(0.0, abs(steer) - b.standing_turn_deadband) / (1.0 - b.standing_turn_deadband)
+        wanted = 0.0 if (d.wants_motion or mode != STANDSTILL) else math.copysign(beyond, steer) * b.standing_turn_rate_rps
+        step = b.standing_turn_accel_rps2 * dt_s
+        self.standing_turn_rps += max(-step, min(step, wanted - self.standing_turn_rps))
+        return self.standing_turn_rps
+
+    def _support_feedback(self, e: Estimate, p1yd: float, spin: float, turn_rps: float, dt_s: float) -> float:
+        """standstill.support_feedback with its conditional integration; the disturbance held still.
+        The support is brought to the standing turn's speed (0: to rest where it stood)."""
         g, b = self.geometry, self.config.balance
         # A remote lean (P1yd) held at standstill needs the support to keep accelerating
         # (u_ff = omega^2 P1yd): the support is brought to rest only when no lean is asked
         # for, or when the spin that lean drives has made it give way.
         hold = max(0.0, 1.0 - abs(p1yd) / b.standstill_p1yd_free_m, spin)
-        v_s = (g.l_f_m / g.l_m) * e.v_ry_mps
+        v_support = (g.l_f_m / g.l_m) * e.v_ry_mps
+        v_s = v_support - standstill.standing_turn_support_velocity(turn_rps, g.l_f_m)
         lim_x = b.standstill_support_position_max_m
+        if turn_rps != 0.0 and self._x_before_turn_m is None:
+            self._x_before_turn_m = self.support_x_m
+        elif turn_rps == 0.0 and self._x_before_turn_m is not None and abs(v_support) / g.l_f_m < 0.25 * self.mode_config.start_yaw_rate_max_rps:
+            # A turn's lag behind its ramp, and its run-out after the let-go, are no place to return
+            # to: once the support turns the robot at under a quarter of the rate a start waits for,
+            # the robot stands where the turn left it (integrated on, the run-out swung it back).
+            self.support_x_m, self._x_before_turn_m = self._x_before_turn_m, None
         if abs(v_s) < b.standstill_support_integrate_below_mps:
             # Conditional integration (anti-windup): a shove that sends the support off fast
             # is not a lean to hold; integrating it dragged the robot back and made it swing.

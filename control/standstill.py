@@ -96,6 +96,18 @@ def support_feedback(v_support_mps: float, x_support_m: float, k_v_per_s: float,
     return k_v_per_s * v_support_mps + k_x_per_s2 * x_support_m
 
 
+def standing_turn_support_velocity(yaw_rate_rps: float, l_f_m: float) -> float:
+    """V_s,ref = -r L_f, m/s: the support's sideways speed that turns the robot in place at yaw rate r (ours).
+
+    At standstill the front wheel stands straight and the rear one sideways, so the robot can only
+    turn about its front contact; the support under the CoG, L_f from it, then moves at -r L_f
+    (+y is left, + r turns left, the rear swings right). In that rigid turn P1y stays 0: the CoG's
+    own acceleration r^2 L_f points along the body, not across it, so Eq. (u_DCM) needs no lean
+    and the support feedback only has to track this speed instead of rest.
+    """
+    return -yaw_rate_rps * l_f_m
+
+
 def spin_share(yaw_rate_rps: float, p1yd_m: float, v_ry_mps: float, spin_max_rps: float) -> float:
     """How much of a standstill lean request gives way to the spin it drives, 0..1 (ours).
 

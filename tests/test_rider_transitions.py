@@ -112,7 +112,8 @@ def test_a_rider_leaning_at_standstill_settles_without_spinning(lean_rad):
 
 
 def test_after_a_stop_the_rear_wheel_comes_to_rest_instead_of_spinning_the_robot():
-    s, peak, modes = ride([(8.0, hold(1.0, steer=0.7)), (4.0, raw(-1.0, steer=0.7)), (14.0, raw(0.0, steer=0.7))])
+    # Stopped in a turn, then the steer let go (held, it turns the robot in place: tests/test_standing_turn.py).
+    s, peak, modes = ride([(8.0, hold(1.0, steer=0.7)), (4.0, raw(-1.0, steer=0.7)), (14.0, raw(0.0, steer=0.0))])
     assert s["mode"] == "standstill"
     assert abs(s["omega_r_rps"]) < 0.05 and abs(s["yaw_rate_rps"]) < 0.005
 

@@ -1,11 +1,13 @@
 """`twin-scenario turns`: how tightly the robot turns, against what the roll budget and the wheels allow.
 
-At 0.5, 1.0, 1.5 and 2.0 m/s asked (a rider holding the speed with the grip bar), two inputs held
-for 12 s: full steer alone, and full steer with the full lean that turns the same way (the
-paper's counter-intuitive lean: toward the outside of the turn, Discussion). Measured over the
-last 6 s: the yaw rate, the radius V/r, the speed held, the peak roll and outrigger contacts.
-Beside them two bounds: the roll budget's g tan(budget)/V (a steady turn leans by atan(V r / g))
-and the wheels' kinematics V (tan delta_f,max + tan delta_r,clamp)/L.
+At 0 (standing: the protected controller's standing turn, control/standstill.py), 0.5, 1.0, 1.5
+and 2.0 m/s asked (a rider holding the speed with the grip bar), two inputs held for 12 s: full
+steer alone, and full steer with the full lean that turns the same way (the paper's
+counter-intuitive lean: toward the outside of the turn, Discussion). Measured over the last 6 s:
+the yaw rate, the radius V/r, the speed held, the peak roll and outrigger contacts. Beside them
+two bounds: the roll budget's g tan(budget)/V (a steady turn leans by atan(V r / g)) and the
+wheels' kinematics V (tan delta_f,max + tan delta_r,clamp)/L (unbounded standing, where the rear
+wheel stands sideways).
 """
 
 from __future__ import annotations
@@ -18,7 +20,7 @@ from twin.scenarios.library import ScenarioResult, SpeedRider, _outrigger_events
 from twin.scenarios.recorder import Recorder
 from twin.twin import Twin
 
-SPEEDS_MPS = (0.5, 1.0, 1.5, 2.0)
+SPEEDS_MPS = (0.0, 0.5, 1.0, 1.5, 2.0)
 SETTLE_S = 8.0
 HOLD_S = 12.0
 MEASURE_S = 6.0
@@ -36,7 +38,7 @@ def one_turn(speed_mps: float, with_lean: bool, seed: int, controller: str) -> d
     rider = SpeedRider(tw)
     rec.run(2.0, rider)
     rider.v_target = speed_mps
-    rec.run(SETTLE_S, rider)
+    rec.run(SETTLE_S if speed_mps > 0 else 1.0, rider)
     rider.steer = 1.0
     if with_lean:
         rider.lean_target = turn_lean_rad(tw)
@@ -49,12 +51,13 @@ def one_turn(speed_mps: float, with_lean: bool, seed: int, controller: str) -> d
         "asked_mps": speed_mps,
         "held_mps": v,
         "yaw_rate_rps": yaw,
-        "radius_m": v / yaw if abs(yaw) > 1e-3 else math.inf,
+        "radius_m": abs(v) / yaw if abs(yaw) > 1e-3 else math.inf,  # 0 standing: about the front contact
         "peak_roll_rad": float(np.max(np.abs(s["roll"][s["t"] >= s["t"][-1] - HOLD_S]))),
         "outrigger_events": _outrigger_events(tw),
-        "roll_bound_rps": G_MPS2 * math.tan(tw.controller.protection_status.roll_budget_rad) / max(v, 0.05),
+        "roll_bound_rps": G_MPS2 * math.tan(tw.controller.protection_status.roll_budget_rad) / v if speed_mps > 0 else math.inf,
         "wheel_bound_rps": v * (math.tan(tw.control_config.drive.front_steer_max_rad)
-                                + math.tan(tw.control_config.balance.locomotion_steer_max_rad)) / tw.geometry.l_m,
+                                + math.tan(tw.control_config.balance.locomotion_steer_max_rad)) / tw.geometry.l_m
+        if speed_mps > 0 else math.inf,
     }
 
 
