@@ -51,10 +51,11 @@ def one_turn(speed_mps: float, with_lean: bool, seed: int, controller: str) -> d
         "asked_mps": speed_mps,
         "held_mps": v,
         "yaw_rate_rps": yaw,
-        "radius_m": abs(v) / yaw if abs(yaw) > 1e-3 else math.inf,  # 0 standing: about the front contact
+        "radius_m": abs(v / yaw) if abs(yaw) > 1e-3 else math.inf,  # 0 standing: about the front contact
         "peak_roll_rad": float(np.max(np.abs(s["roll"][s["t"] >= s["t"][-1] - HOLD_S]))),
         "outrigger_events": _outrigger_events(tw),
-        "roll_bound_rps": G_MPS2 * math.tan(tw.controller.protection_status.roll_budget_rad) / v if speed_mps > 0 else math.inf,
+        "roll_bound_rps": (G_MPS2 * math.tan(tw.controller.protection_status.roll_budget_rad) / max(v, 0.05)
+                           if speed_mps > 0 else math.inf),
         "wheel_bound_rps": v * (math.tan(tw.control_config.drive.front_steer_max_rad)
                                 + math.tan(tw.control_config.balance.locomotion_steer_max_rad)) / tw.geometry.l_m
         if speed_mps > 0 else math.inf,
