@@ -200,3 +200,15 @@ def test_the_same_rider_can_lean_the_bicycles_way_or_not_at_all_for_comparison()
     assert leans["paper"] == -leans["bicycle"]
     with pytest.raises(ValueError, match="lean_style"):
         RiderTraits.draw(0, course, lean_style="sideways")
+
+
+def test_a_pivoting_model_rider_turns_round_standing_in_the_street_on_the_protected_controller():
+    """The street is tighter than the protected controller rides round (docs/OPERABILITY.md); a
+    rider who stops and turns standing (the standing turn) gets round it within the kerbs."""
+    from twin.courses.lap import ride_lap
+
+    lap = ride_lap("u_turn", "protected", rider_seed=1, seed=1, pivots=True)
+    assert lap["completed"] and lap["off_course_s"] == 0.0 and lap["pivots_made"] >= 1, lap
+    assert lap["outrigger_contacts"] == 0 and not lap["fallen"]
+    riding_round = ride_lap("u_turn", "protected", rider_seed=1, seed=1)
+    assert not riding_round["completed"] and riding_round["off_course_s"] > 0.0 and riding_round["pivots_made"] == 0

@@ -54,6 +54,7 @@ def main(argv=None) -> int:
     crs.add_argument("--first-seed", type=int, default=0, help="the first rider's seed")
     crs.add_argument("--controllers", default="protected,paper", help="comma-separated: protected, paper, protected/front_rear")
     crs.add_argument("--lean-styles", default="paper", help="comma-separated: paper (toward the outside), bicycle (into the turn), none")
+    crs.add_argument("--pivots", action="store_true", help="the riders stop and turn round standing where the line is too tight")
     crs.add_argument("--workers", type=_positive_int, default=None, help="worker processes (default: all cores)")
     crs.add_argument("--out", default="course-campaign", help="output directory: laps.jsonl, model_riders.json, paths.png")
     rep = sub.add_parser("replay", help="re-simulate an input trace exactly and print its final state")
@@ -110,7 +111,7 @@ def _course(args) -> int:
     if not styles or any(x not in LEAN_STYLES for x in styles):
         print(f"twin-campaign: lean styles are {', '.join(LEAN_STYLES)}, got {args.lean_styles!r}", file=sys.stderr)
         return 2
-    laps = run_laps(courses, controllers, args.riders, args.workers, args.first_seed, styles)
+    laps = run_laps(courses, controllers, args.riders, args.workers, args.first_seed, styles, pivots=args.pivots)
     with open(out / "laps.jsonl", "w") as f:
         for lap in laps:
             f.write(json.dumps({k: v for k, v in lap.items() if k != "path"}) + "\n")

@@ -23,15 +23,16 @@ COURSE_NAMES = COURSES
 
 
 def run_laps(courses, controllers, riders: int, workers: int | None = None, first_seed: int = 0,
-             lean_styles=("paper",)) -> list[dict]:
+             lean_styles=("paper",), pivots: bool = False) -> list[dict]:
     """Every (course, controller[/law], lean style, rider seed) lap; controllers like "protected" or
-    "protected/front_rear"; lean styles of twin/courses/rider.py (the paper's lean by default)."""
+    "protected/front_rear"; lean styles of twin/courses/rider.py (the paper's lean by default);
+    pivots: the riders turn round standing where the line is too tight (RiderTraits.pivots)."""
     jobs = []
     for ctl in controllers:
         controller, _, law = ctl.partition("/")
         for style in lean_styles:
             for course in courses:
-                jobs += [(course, controller, law or "paper", k, style) for k in range(first_seed, first_seed + riders)]
+                jobs += [(course, controller, law or "paper", k, style, pivots) for k in range(first_seed, first_seed + riders)]
     with mp.get_context("spawn").Pool(workers or os.cpu_count() or 1) as pool:
         laps = list(pool.imap_unordered(_lap, jobs, chunksize=1))
     laps.sort(key=lambda lap: (lap["course"], lap["controller"], lap["law"], lap.get("lean_style", "paper"), lap["rider_seed"]))
@@ -42,15 +43,16 @@ def variant(lap: dict) -> str:
     """The controller (with its law if not the paper's) and the rider's lean style if not the paper's."""
     key = lap["controller"] + ("/" + lap["law"] if lap["law"] != "paper" else "")
     style = lap.get("lean_style", "paper")
-    return key if style == "paper" else f"{key}, {style} lean"
+    key = key if style == "paper" else f"{key}, {style} lean"
+    return key + (", pivoting" if lap.get("pivots") else "")
 
 
 def _lap(job):
     """One lap on a worker: (course, controller, law, rider seed) -> its figures (events dropped)."""
     from twin.courses.lap import ride_lap
 
-    course, controller, law, rider_seed, style = job
-    lap = ride_lap(course, controller=controller, law=law, rider_seed=rider_seed, seed=rider_seed, lean_style=style)
+    course, controller, law, rider_seed, style, pivots = job
+    lap = ride_lap(course, controller=controller, law=law, rider_seed=rider_seed, seed=rider_seed, lean_style=style, pivots=pivots)
     lap.pop("events")
     return lap
 

@@ -25,7 +25,8 @@ def cross_track_m(line: np.ndarray, x: float, y: float) -> float:
 
 
 def ride_lap(course: Course | str, controller: str = "protected", rider_seed: int = 0, seed: int = 0,
-             law: str = "paper", traits: RiderTraits | None = None, twin=None, lean_style: str = "paper") -> dict:
+             law: str = "paper", traits: RiderTraits | None = None, twin=None, lean_style: str = "paper",
+             pivots: bool = False) -> dict:
     """A lap from the start until it finishes, stops in the box, or runs out of time."""
     from control.config import ControlConfig
     from twin.twin import Twin
@@ -33,7 +34,7 @@ def ride_lap(course: Course | str, controller: str = "protected", rider_seed: in
     course = load(course) if isinstance(course, str) else course
     tw = twin if twin is not None else Twin(
         rider=True, seed=seed, control=dataclasses.replace(ControlConfig(), controller=controller, locomotion_law=law))
-    traits = traits or RiderTraits.draw(rider_seed, course, lean_style=lean_style)
+    traits = traits or RiderTraits.draw(rider_seed, course, lean_style=lean_style, pivots=pivots)
     rider = CourseRider(tw, course, traits)
     scorer = LapScorer(course, footprint_m(tw.model), t0_s=tw.time_s)
     line = np.asarray(course.line, dtype=float)
@@ -59,6 +60,8 @@ def ride_lap(course: Course | str, controller: str = "protected", rider_seed: in
         "fallen": bool(state["fallen"]),
         "lean_travel_rad": round(rider.lean_travel_rad, 3),
         "steer_travel": round(rider.steer_travel, 3),
+        "pivots": traits.pivots,
+        "pivots_made": rider.pivots_made,
         "path": [[round(px, 2), round(py, 2)] for px, py in scorer.path],
         "events": events,
     })

@@ -12,7 +12,9 @@ heading and speed), as a rider sees the road; the controller still sees only its
 
 Seeded: the same seed gives the same rider (skill, speed, delay, lookahead). For comparison the
 same rider can lean a bicycle's way (into the turn, the newcomer's habit the paper warns of) or
-not at all (`RiderTraits.lean_style`).
+not at all (`RiderTraits.lean_style`), and can turn round standing where the line is tighter than
+it can ride (`RiderTraits.pivots`: it stops, holds full steer until it faces the line, lets go and
+rides on; the protected controller's standing turn, control/README.md "Turning").
 """
 
 from __future__ import annotations
@@ -31,6 +33,8 @@ STEER_SPEED_MPS = 0.3  # below, the steer fades to none: at a standstill it only
 BRAKE_DECEL_MPS2 = 0.5  # the deceleration the rider plans a stop with
 LEAN_STYLES = ("paper", "bicycle", "none")  # the paper's lean, a bicycle rider's habit, the grip alone
 LEAN_SIGN = {"paper": -1.0, "bicycle": 1.0, "none": 0.0}  # lean per unit of turn (+ turn: left)
+PIVOT_FROM_RAD = math.radians(60.0)  # a pivoting rider stops and turns standing when the line is this far off its heading ...
+PIVOT_UNTIL_RAD = math.radians(45.0)  # ... and lets go this far short of it: the turn runs out by about 30 deg (3 s)
 
 
 @dataclasses.dataclass(frozen=True)
@@ -44,15 +48,18 @@ class RiderTraits:
     lookahead_s: float  # it looks this far ahead along the line (times its speed, at least 2 m)
     full_input_radius_m: float  # the radius it believes full steer and lean give (what it learned)
     lean_style: str = "paper"  # "paper": toward the outside of the turn; "bicycle": into it; "none": upright
+    pivots: bool = False  # it turns round standing where the line is tighter than it rides (see the module)
 
     @staticmethod
-    def draw(seed: int, course: Course, skill=(0.3, 1.0), speed_scale=(0.8, 1.1), lean_style: str = "paper") -> "RiderTraits":
+    def draw(seed: int, course: Course, skill=(0.3, 1.0), speed_scale=(0.8, 1.1), lean_style: str = "paper",
+             pivots: bool = False) -> "RiderTraits":
         if lean_style not in LEAN_STYLES:
             raise ValueError(f"lean_style must be one of {LEAN_STYLES}, got {lean_style!r}")
         rng = np.random.default_rng(seed)
         s = float(rng.uniform(*skill))
         return RiderTraits(
             lean_style=lean_style,
+            pivots=bool(pivots),
             skill=s,
             speed_mps=float(course.speed_mps * rng.uniform(*speed_scale)),
             reaction_s=float(rng.uniform(0.2, 0.3)),
@@ -75,6 +82,8 @@ class CourseRider:
         self.lean_travel_rad = 0.0
         self.steer_travel = 0.0
         self._steer = 0.0
+        self.pivoting = False  # stopping for, or in, a standing turn (RiderTraits.pivots)
+        self.pivots_made = 0
 
     def decide(self, x_m: float, y_m: float, yaw_rad: float, v_mps: float, start_wait: str | None = None) -> tuple[float, float, float]:
         """(turn in [-1, 1], +left; throttle; lean target) this instant, before the delay. A start
@@ -87,6 +96,15 @@ class CourseRider:
         alpha = math.atan2(target[1] - y_m, target[0] - x_m) - yaw_rad
         alpha = math.atan2(math.sin(alpha), math.cos(alpha))
         kappa = 2.0 * math.sin(alpha) / lookahead
+        if tr.pivots:
+            if not self.pivoting and abs(alpha) > PIVOT_FROM_RAD:
+                self.pivoting, self.pivots_made = True, self.pivots_made + 1
+            elif self.pivoting and abs(alpha) < PIVOT_UNTIL_RAD:
+                self.pivoting = False
+        if self.pivoting:  # brake to a stop, then full steer toward the line, upright, until facing it
+            throttle = 0.0 if v_mps < 0.05 else -1.0
+            turn = math.copysign(1.0, alpha) if v_mps < 0.05 else 0.0
+            return turn, throttle, 0.0
         turn = max(-1.0, min(1.0, kappa * tr.full_input_radius_m * (0.6 + 0.4 * tr.skill)))
         turn *= min(1.0, max(v_mps, 0.0) / STEER_SPEED_MPS)
         if start_wait:
