@@ -40,7 +40,8 @@ def test_a_keyboard_lap_of_the_stop_box_shows_the_timer_gates_and_summary(servic
         assert page.evaluate("document.activeElement.id") == "course-start"
         page.keyboard.press("Enter")
         assert _wait(lambda: service.client.get("/api/course").json().get("course") == "stop_box", 5.0)
-        assert page.evaluate("document.activeElement.id") == "joystick"  # the arrow keys drive from here
+        # The focus moves when the start's answer reaches the page, which may be after the twin has it.
+        assert _wait(lambda: page.evaluate("document.activeElement.id") == "joystick", 5.0)  # the arrow keys drive from here
         assert _wait(lambda: page.text_content("#lap-gates") == "0/1", 5.0)
         # The scripted ride: hold ↑ until the box is near, then ↓ until the robot stands still,
         # tapping ← or → as a rider does to keep to the line y = 0 (the box is 1 m either side).
