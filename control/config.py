@@ -68,6 +68,7 @@ class RobotGeometry:
     m_forward_kg: float
     outrigger_rad: float = OUTRIGGER_LIMIT_RAD
     imu_height_m: float = 0.0  # the IMU above the wheels' contact line (for the attitude estimator)
+    imu_ahead_m: float = 0.0  # the IMU ahead of the CoG along x: in a turn its lateral velocity is V_oy + r x this
     full_lean_d_mps2: float = 0.0
     lean_set_d_mps2: float = 0.0
 
@@ -232,6 +233,17 @@ class GovernorConfig:
 
 
 @dataclasses.dataclass(frozen=True)
+class RoadConfig:
+    """The road-tilt filter (ours, control/road.py): the cross slope the protected controller's roll bound takes off."""
+
+    tilt_prior_rad: float = 0.035  # the road's gradient before the robot has turned: the 2 deg cant the twin is ridden on
+    pitch_prior_rad: float = 0.01  # the chassis' own pitch on the road (IMU mounting, tyres): small, and learned
+    pitch_noise_rad: float = 0.005  # the pitch estimate's error per sample: 0.001 rad typical, 0.006 peaks for a second after a hard swing
+    memory_s: float = 20.0  # the road changes over this (about 20 m at 1 m/s); a gyro bias turns the frame slowly
+    update_s: float = 0.5  # a pitch sample twice per the attitude filter's time constant: closer samples share their errors
+
+
+@dataclasses.dataclass(frozen=True)
 class FrontRearConfig:
     """The opt-in locomotion law with both steered wheels (ours, control/front_rear.py).
 
@@ -327,6 +339,7 @@ class ControlConfig:
     drive: DriveConfig = DriveConfig()
     mode: ModeConfig = ModeConfig()
     governor: GovernorConfig = GovernorConfig()
+    road: RoadConfig = RoadConfig()
     front_rear: FrontRearConfig = FrontRearConfig()
     # "protected": the paper's laws with the protection layer (control/governor.py); "paper": the
     # paper's laws as published, with only its gaps filled (the mode machine, fallen).

@@ -20,6 +20,7 @@ from control.estimation import Estimate, estimate, ground_wheel_speed
 from control.gains import GainSchedule, Gains, check_stable
 from control.config import CONTROLLERS, FORELIMBS, LIMBS, LOCOMOTION_LAWS, ControlConfig, RobotGeometry, speed_limit_mps
 from control.attitude import ComplementaryFilter
+from control.road import RoadTilt
 from control.cpg import Cpg
 from control.ik import LevenbergMarquardtIK
 from control.mode import FALLEN, HALF_PI, LOCOMOTION, STANDSTILL, SUPPORT, TRANSITION, ModeMachine
@@ -171,6 +172,8 @@ class Controller:
         self.rear_steer_target_rad = self.modes.standstill_sign * HALF_PI
         self.prev_wheel_rps: float | None = None
         self.wheel_accel_rps2 = 0.0
+        self.prev_rear_steer_rad: float | None = None
+        self.rear_steer_rate_rps = 0.0  # delta_r_dot from the steer's sensor, filtered as omega_r_dot
         self.ground_wheel_rps: float | None = None  # estimation.ground_wheel_speed
         self.at_clamp = False  # the rear steer at its clamp with the law pushing into it (this tick)
         self.remote_throttle = 0.0  # the remote's throttle as ramped (_ramped_remote)
@@ -195,6 +198,7 @@ class Controller:
         self._rest_targets = self._joint_targets
         self._t = None
         self.attitude = ComplementaryFilter(self.config.attitude_filter_s, imu_height_m=self.geometry.imu_height_m)
+        self.road = RoadTilt(self.config.road)  # the cross slope from the pitch (control/road.py): the governor's roll bound
         self.roll_est_rad: float | None = None
         self._p1yd_applied = 0.0
         self.support_x_m = 0.0  # the support's displacement at standstill (standstill.support_feedback)
@@ -241,11 +245,14 @@ class Controller:
         if gains_now is not self._applied_gains:
             self._apply_gains(gains_now)
         att = self._attitude(s, dt_s)
+        if self.protected and att is not None and self.mode not in (SUPPORT, FALLEN):
+            # On the wheels the chassis' pitch against the road is fixed: the pitch measures the road.
+            self.road.step(att[0], att[1] if self.attitude.levelled else None, s.imu_gyro_rps, dt_s)
         # The estimator's attitude from the gyro and the accelerometer only (the IMU's own attitude
         # output only when asked for, for comparison).
         use_estimate = self.config.attitude_source == "estimator" and att is not None
         e = estimate(s, self.geometry, att if use_estimate else None)
-        self._filter_wheel_accel(e.omega_r_rps, dt_s)
+        self._filter_wheel_accel(e.omega_r_rps, e.delta_r_rad, dt_s)
         self.ground_wheel_rps = ground_wheel_speed(self.ground_wheel_rps, e.omega_r_rps, dt_s, self.ground_accel_max_rps2)
         d = inputs.arbitrate(s.grip_pull, s.grip_steer, self._ramped_remote(remote, dt_s), self.rider_present,
                              e.v_ox_mps, self.config.drive, self.config.mode.throttle_start)
@@ -313,7 +320,7 @@ class Controller:
                 gov.observe(-self.vef.v_by_dob_mps2 - g.omega_rps**2 * self._p1yd_applied, dt_s)
             request = np.array([max(-1.0, min(1.0, d.steer)) * c.drive.front_steer_max_rad, d.p1yd_request_m, v_byd_vef])
             x0 = np.array([p1y, v_by, v_ry, front_steer_rad])
-            delta_f, p1yd, v_byd = (float(x) for x in gov.step(v_ox, x0, request, dt_s))
+            delta_f, p1yd, v_byd = (float(x) for x in gov.step(v_ox, x0, request, dt_s, self.road.bound_tilt_rad))
             if c.vef_enabled:
                 self.vef.v_byd_mps = v_byd  # the VEF saturates at what the governor allows (no wind-up)
             v_limit = min(v_limit, gov.status.speed_limit_mps)
@@ -454,7 +461,7 @@ class Controller:
             # Standstill balance assumes delta_f = 0 (paper, before Eq. (tau_drive)): with the front
             # wheel turned, the sideways-driven rear wheel spins the robot about its front contact.
             # The transition carries no lean request: P1yd returns to 0 while delta_r travels.
-            delta_f, p1yd = gov.standstill(0.0 if mode == TRANSITION else d.p1yd_request_m, dt_s)
+            delta_f, p1yd = gov.standstill(0.0 if mode == TRANSITION else d.p1yd_request_m, dt_s, self.road.bound_tilt_rad)
             spin = standstill.spin_share(e.yaw_rate_rps, p1yd, e.v_ry_mps, c.governor.standstill_spin_max_rps)
             if spin > 0.0:  # a lean request driving the spin gives way, and the support feedback comes back
                 p1yd *= 1.0 - spin
@@ -558,9 +565,10 @@ class Controller:
             return None
         g = self.geometry
         v_ox = locomotion.v_ox(g.r_r_m, s.rear_wheel_rps, s.rear_steer_rad)
-        v_ox_dot = locomotion.v_ox(g.r_r_m, self.wheel_accel_rps2, s.rear_steer_rad)
+        v_ox_dot = locomotion.v_ox_dot(g.r_r_m, s.rear_wheel_rps, self.wheel_accel_rps2, s.rear_steer_rad, self.rear_steer_rate_rps)
         v_ry = locomotion.v_ry(g.r_r_m, s.rear_wheel_rps, s.rear_steer_rad)
         v_oy = (g.l_f_m / g.l_m) * v_ry + ((g.l_m - g.l_f_m) / g.l_m) * v_ox * s.front_steer_rad
+        v_oy += s.imu_gyro_rps[2] * g.imu_ahead_m  # at the IMU, not at the CoG: the yaw's share (rigid body)
         roll, pitch = self.attitude.step(s.imu_gyro_rps, s.imu_accel_mps2, v_ox, v_ox_dot, dt_s, v_oy)
         self.roll_est_rad = roll
         return roll, pitch
@@ -569,7 +577,8 @@ class Controller:
         """omega_r as a wheel on the ground could have it (estimation.ground_wheel_speed), rad/s."""
         return e.omega_r_rps if self.ground_wheel_rps is None else self.ground_wheel_rps
 
-    def _filter_wheel_accel(self, omega_r: float, dt_s: float) -> None:
+    def _filter_wheel_accel(self, omega_r: float, delta_r: float, dt_s: float) -> None:
+        """omega_r_dot and delta_r_dot from their sensors, low-passed (BalanceConfig.wheel_accel_filter_hz)."""
         if self.prev_wheel_rps is not None and dt_s > 0:
             raw = (omega_r - self.prev_wheel_rps) / dt_s
             if dt_s != self._alpha_dt:  # first-order low-pass coefficient, cached per dt
@@ -577,7 +586,8 @@ class Controller:
                 self._alpha = 1.0 - math.exp(-2.0 * math.pi * self.config.balance.wheel_accel_filter_hz * dt_s)
             alpha = self._alpha
             self.wheel_accel_rps2 += alpha * (raw - self.wheel_accel_rps2)
-        self.prev_wheel_rps = omega_r
+            self.rear_steer_rate_rps += alpha * ((delta_r - self.prev_rear_steer_rad) / dt_s - self.rear_steer_rate_rps)
+        self.prev_wheel_rps, self.prev_rear_steer_rad = omega_r, delta_r
 
     def _limbs(self, dt_s: float, v_ox: float, roll: float, yaw_rate: float, support: bool) -> None:
         """CPG, gait, toe trajectories and IK at the limb rate."""

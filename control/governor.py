@@ -18,7 +18,8 @@ front steering servo,
 with x = [P1y, W, V_ry, delta_f] (W is the paper's V_by), references v = [delta_f_cmd, P1yd,
 V_byd] and the disturbance d on W (the rider's lean, a slope, the limbs). The outputs bounded are
 
-    roll       phi_b      = -P1y / l_eq                       |phi_b|      <= roll_limit
+    roll       phi_b      = -P1y / l_eq                       |phi_b - c|  <= roll_limit
+                 (c: the road's cross tilt, control/road.py; the outriggers touch the road)
     rear steer tan delta_r = V_ry / V                         |tan delta_r| <= tan(rear_steer_limit)
     steer rate delta_r_dot = u / V  (Eq. (V_ry) with omega_r_dot = 0)   |delta_r_dot| <= rate_limit
 
@@ -206,6 +207,7 @@ class GovernorStatus:
     predicted_yaw_rate_rps: float = 0.0
     speed_limit_mps: float = 0.0
     admissible: bool = True  # the present state and references inside the admissible set
+    road_tilt_rad: float = 0.0  # the road's cross tilt c the roll was bounded from
 
 
 class Governor:
@@ -254,6 +256,10 @@ class Governor:
         self.pair_ref = np.concatenate([self.ref[lo], self.ref], axis=1)
         self.pair_dist = np.concatenate([self.dist[lo], self.dist], axis=1)
         self.pair_room = np.concatenate([self.room[lo], self.room], axis=1)
+        # The roll rows, per unit of the road's cross tilt (roll rows are the first n of each speed's).
+        roll_rows = np.zeros(self.free.shape[1])
+        roll_rows[:n] = 1.0 / roll_limit_rad
+        self.tilt_rows, self.pair_tilt_rows = roll_rows, np.concatenate([roll_rows, roll_rows])
         # The steady roll and tan(delta_r) per reference and per d_c, in physical units (the status).
         ss_rows = [n - 1, 2 * n - 1]
         units = np.array([roll_limit_rad, math.tan(c.rear_steer_limit_rad)])
@@ -265,6 +271,7 @@ class Governor:
         self.v_limit_mps: float | None = None  # the speed limit as applied (rate limited); None: not yet in locomotion
         self._since_s = math.inf  # since the last decision: the first step decides
         self.d_slow_mps2 = 0.0
+        self.tilt_rad = 0.0  # the road's cross tilt c (control/road.py): the outriggers touch at |phi_b - c|
         self.status = GovernorStatus(self.roll_limit_rad, self.front_steer_max_rad, speed_limit_mps=float(self.speeds_mps[-1]))
 
     def held_center_mps2(self) -> float:
@@ -282,7 +289,8 @@ class Governor:
         """The observer's disturbance estimate (Eq. (V_by_DOB)), low-passed: the held part d_slow."""
         self.d_slow_mps2 += (d_hat_mps2 - self.d_slow_mps2) * min(1.0, dt_s / self.cfg.disturbance_filter_s)
 
-    def step(self, v_ox_mps: float, x0: np.ndarray, request: np.ndarray, dt_s: float) -> np.ndarray:
+    def step(self, v_ox_mps: float, x0: np.ndarray, request: np.ndarray, dt_s: float,
+             road_tilt_rad: float = 0.0) -> np.ndarray:
         """The references [delta_f_cmd, P1yd, V_byd] for this tick, and the speed limit in status.
 
         The governor decides every GovernorConfig.period_s; between, the references are held
@@ -291,7 +299,10 @@ class Governor:
         Args:
             v_ox_mps: V_ox. x0: [P1y, V_by, V_ry, delta_f] now (from the sensors).
             request: [delta_f the rider (or remote) asks for, P1yd asked for, V_byd of the VEF].
+            road_tilt_rad: the road's cross tilt c (control/road.py): the roll is bounded as |phi_b - c|,
+                the outriggers' clearance from the road, not from gravity's vertical.
         """
+        self.tilt_rad = road_tilt_rad
         self._since_s += dt_s
         if self._since_s + 1e-9 >= self.cfg.period_s:
             elapsed, self._since_s = min(self._since_s, self.cfg.period_s), 0.0
@@ -303,7 +314,7 @@ class Governor:
         dc = self.held_center_mps2()
         i = self.bin_of(v_ox_mps)
         # The rows of the two grid speeds around V_ox (the model is frozen at a grid speed).
-        free = self.pair_free[i] @ x0 + self.pair_dist[i] * dc
+        free = self.pair_free[i] @ x0 + self.pair_dist[i] * dc - self.pair_tilt_rows * self.tilt_rad
         ref, room = self.pair_ref[i], self.pair_room[i]
         v = self.v_applied.copy()
         wanted = np.asarray(request, dtype=float)
@@ -345,7 +356,7 @@ class Governor:
             limiting=bool(limited), limited=tuple(limited),
             predicted_roll_rad=float(ss[0]),
             predicted_yaw_rate_rps=float(vv * (v[0] - ss[1]) / self.l),
-            speed_limit_mps=v_limit, admissible=bool(admissible),
+            speed_limit_mps=v_limit, admissible=bool(admissible), road_tilt_rad=self.tilt_rad,
         )
 
     def _least_excess(self, base, col, room, vj, rj) -> float:
@@ -365,7 +376,7 @@ class Governor:
     def _speed_for_steer(self, x0: np.ndarray, v: np.ndarray, delta_f_rad: float, dc: float) -> float:
         """The grid speed at which the asked steer turns tightest inside the set (the other references as
         applied, from x0): the steer the set admits there, and the steady yaw rate it gives."""
-        base = self.free @ x0 + self.ref @ v + self.dist * dc  # (speeds, rows)
+        base = self.free @ x0 + self.ref @ v + self.dist * dc - self.tilt_rows * self.tilt_rad  # (speeds, rows)
         move = delta_f_rad - v[0]
         slope = self.ref[:, :, 0] * move
         room = self.room
@@ -382,7 +393,7 @@ class Governor:
         return float(self.speeds_mps[int(np.argmax(np.abs(yaw)))])
 
     def _admissible_at(self, k: int, x0: np.ndarray, v: np.ndarray, dc: float) -> float:
-        return excess(self.free[k] @ x0 + self.ref[k] @ v + self.dist[k] * dc, self.room[k])
+        return excess(self.free[k] @ x0 + self.ref[k] @ v + self.dist[k] * dc - self.tilt_rows * self.tilt_rad, self.room[k])
 
     def _speed_limit(self, i: int, v_ox_mps: float, x0: np.ndarray, v: np.ndarray, dc: float, admissible: bool) -> float:
         """The drive's speed limit: the next grid speed up if (x0, v) is admissible there too, else
@@ -395,23 +406,28 @@ class Governor:
         # Outside the set here: the neighbouring grid speed that brings it back the most (down when
         # the roll binds, its response falling with V_ox, Eq. (K_P); up at a crawl, where the rear
         # steer binds); neither: hold the speed. Never a brake into the crawl.
-        here = excess(self.pair_free[i] @ x0 + self.pair_ref[i] @ v + self.pair_dist[i] * dc, self.pair_room[i])
+        tilt = self.pair_tilt_rows * self.tilt_rad
+        here = excess(self.pair_free[i] @ x0 + self.pair_ref[i] @ v + self.pair_dist[i] * dc - tilt, self.pair_room[i])
         best, best_k = here, i
         for k in (i - 2, i + 1) if v_ox_mps < self.cfg.crawl_speed_mps else (i - 2,):
             if 0 <= k <= top:
-                e = excess(self.pair_free[k] @ x0 + self.pair_ref[k] @ v + self.pair_dist[k] * dc, self.pair_room[k])
+                e = excess(self.pair_free[k] @ x0 + self.pair_ref[k] @ v + self.pair_dist[k] * dc - tilt, self.pair_room[k])
                 if e < best - 1e-9:
                     best, best_k = e, k
         return float(self.speeds_mps[best_k])
 
     # -- outside locomotion -------------------------------------------------------------------
     def limit_p1yd(self, p1yd_m: float) -> float:
-        """At standstill P1y settles at P1yd (Eq. (u_DCM) with the feed-forward): |P1yd| within the roll bound."""
-        return max(-self.p1y_limit_m, min(self.p1y_limit_m, p1yd_m))
+        """At standstill P1y settles at P1yd (Eq. (u_DCM) with the feed-forward): the roll it gives,
+        -P1yd / l_eq, within the roll bound of the road's tilt, |phi_b - c| <= roll_limit."""
+        lo = -self.l_eq * math.sin(self.roll_limit_rad + self.tilt_rad)
+        hi = self.l_eq * math.sin(self.roll_limit_rad - self.tilt_rad)
+        return max(lo, min(hi, p1yd_m)) if lo <= hi else 0.5 * (lo + hi)
 
-    def standstill(self, p1yd_m: float, dt_s: float) -> tuple[float, float]:
+    def standstill(self, p1yd_m: float, dt_s: float, road_tilt_rad: float = 0.0) -> tuple[float, float]:
         """Outside locomotion: delta_f back to 0 (standstill balance assumes it, paper before
         Eq. (tau_drive)) at the servo's rate, P1yd within the roll bound. Returns (delta_f, P1yd)."""
+        self.tilt_rad = road_tilt_rad
         p1yd = self.limit_p1yd(p1yd_m)
         step = self.cfg.front_steer_rate_rps * dt_s
         df = self.v_applied[0]

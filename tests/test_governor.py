@@ -34,8 +34,12 @@ GOV = governor()
 GOV_RIDERLESS = governor(rider=False)
 
 
-def closed_loop_ride(gov: Governor, v_mps: float, seed: int, seconds: float = 6.0) -> dict:
-    """The model at a frozen grid speed, the governor deciding its references every tick."""
+def closed_loop_ride(gov: Governor, v_mps: float, seed: int, seconds: float = 6.0, tilt_rad: float = 0.0,
+                     told_tilt_rad: float | None = None) -> dict:
+    """The model at a frozen grid speed, the governor deciding its references every tick. On a road
+    tilted across by tilt_rad the roll reported is the outriggers' (phi_b - tilt); the governor is told
+    told_tilt_rad (default: the tilt)."""
+    told = tilt_rad if told_tilt_rad is None else told_tilt_rad
     rng = np.random.default_rng(seed)
     a, b, bd, c, dv = running_model(G.omega_rps, v_mps, G.l_m, G.l_f_m, *LAMBDAS, C.governor.steer_servo_s)
     # Exact discretisation over a tick (zero-order hold on the references and d).
@@ -61,10 +65,10 @@ def closed_loop_ride(gov: Governor, v_mps: float, seed: int, seconds: float = 6.
         if rng.random() < 0.003:  # a lean thrown anywhere in the set, as a step
             d = float(rng.choice([-d_max, d_max, 0.0, rng.uniform(-d_max, d_max)]))
         gov.observe(d, DT_S)
-        refs = gov.step(v_mps, x, request, DT_S)
+        refs = gov.step(v_mps, x, request, DT_S, told)
         inadmissible += not gov.status.admissible
         y = c @ x + dv @ refs
-        worst["roll"] = max(worst["roll"], abs(y[0]) / G.l_eq_m)
+        worst["roll"] = max(worst["roll"], abs(y[0] / G.l_eq_m - tilt_rad))
         worst["tan_dr"] = max(worst["tan_dr"], abs(y[1]))
         worst["rate"] = max(worst["rate"], abs(y[2]))
         x = phi @ x + gam @ np.append(refs, d)
@@ -87,6 +91,33 @@ def test_with_a_rider_the_roll_and_the_rear_steer_stay_within_their_bounds_for_a
 def test_riderless_the_remotes_lean_and_steer_keep_the_roll_within_its_bound(v_mps, seed):
     w = closed_loop_ride(GOV_RIDERLESS, v_mps, seed)
     assert w["roll"] <= 1.02 * GOV_RIDERLESS.roll_limit_rad, w
+
+
+@pytest.mark.parametrize("tilt_rad", [-0.01, 0.01])
+@pytest.mark.parametrize("seed", range(4))
+def test_on_a_cross_slope_the_roll_against_the_road_stays_within_its_bound(tilt_rad, seed):
+    """The road's cross tilt (control/road.py) told to the governor: the outriggers' clearance,
+    |phi_b - c|, stays within the bound (at 0.8 m/s, where the set still fits at rest on this tilt)."""
+    w = closed_loop_ride(GOV, 0.8, seed, tilt_rad=tilt_rad)
+    assert w["roll"] <= 1.02 * GOV.roll_limit_rad, w
+
+
+@pytest.mark.parametrize("tilt_rad", [-0.01, 0.01])
+def test_on_a_cross_slope_the_tilt_untold_lets_the_roll_against_the_road_past_its_bound(tilt_rad):
+    worst = max(closed_loop_ride(GOV, 0.8, seed, tilt_rad=tilt_rad, told_tilt_rad=0.0)["roll"] for seed in range(4))
+    assert worst > 1.02 * GOV.roll_limit_rad
+
+
+def test_a_tilt_shrinks_the_speeds_at_which_the_set_fits_at_rest():
+    """Each 0.01 rad of cross tilt is 0.01 rad less clearance on the downhill side: the set fits at rest
+    up to 1.1 m/s on 0.005 rad, 0.9 m/s on 0.01 rad and 0.5 m/s on 0.02 rad."""
+    def top(c):
+        fits = [v for k, v in enumerate(GOV.speeds_mps)
+                if np.max(np.abs(GOV.free[k] @ np.zeros(4) - GOV.tilt_rows * c) - GOV.room[k]) <= 0.0]
+        return round(float(max(fits)), 6) if fits else None
+
+    assert top(0.0) > top(0.005) > top(0.01) > top(0.02) == pytest.approx(0.5)
+    assert top(-0.01) == top(0.01)
 
 
 def test_without_the_governor_the_same_requests_leave_the_bounds():

@@ -54,13 +54,16 @@ def test_the_cant_is_ridden_by_all_three_controllers_without_contact(cant_result
         assert m["mean_roll_rad"] == pytest.approx(-0.035, abs=0.01)  # upright to gravity, 2 deg off the road
 
 
-def test_on_the_cant_the_governor_holds_the_vef_back_so_both_runs_steer_alike(cant_result):
-    # The VEF adapts the desired state to the cant as to a lean (docs/CANT.md); the governor leaves
-    # its V_byd no room there, so with and without the VEF the rear steer and the drift agree.
+def test_on_the_cant_the_protected_vef_holds_the_line_at_least_as_well_as_without_it(cant_result):
+    # Standing on the cant the robot yaws enough for the road filter to measure the tilt
+    # (control/road.py); with it off the roll bound the governor leaves the VEF room, and the VEF
+    # holds the line as the paper says of its base model (docs/CANT.md).
     m = cant_result.metrics
     vef, no_vef = m["base model + VEF (paper) | cross_slope"], m["base model, no VEF | cross_slope"]
     assert vef["rms_delta_r_rad"] == pytest.approx(no_vef["rms_delta_r_rad"], rel=0.2)
-    assert vef["lateral_drift_m"] == pytest.approx(no_vef["lateral_drift_m"], rel=0.2)
+    assert abs(vef["lateral_drift_m"]) <= abs(no_vef["lateral_drift_m"])
+    assert abs(vef["heading_drift_rad"]) <= abs(no_vef["heading_drift_rad"])
+    assert m["vef_holds_the_line_better"]
     assert vef["outrigger_events"] == 0 and no_vef["outrigger_events"] == 0
     for label in ("base model + VEF (paper)", "base model, no VEF", "front_rear (ours)"):
         flat = m[f"{label} | flat"]

@@ -54,6 +54,8 @@ class EnvelopeStatus(_Part):
     predicted_yaw_rate_rps: float
     speed_limit_mps: float = Field(description="the speed the drive may reach now")
     admissible: bool = Field(description="the state and references inside the governor's admissible set")
+    road_tilt_rad: float = Field(0.0, description="the road's cross tilt the governor bounds the roll from (control/road.py): "
+                                               "the outriggers touch at |phi_b - road_tilt_rad|, phi_b against gravity")
 
 
 class GainsState(_Part):

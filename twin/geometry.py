@@ -42,6 +42,7 @@ def robot_geometry(model: mujoco.MjModel, table: TableI | None = None) -> RobotG
         m_forward_kg=t.m_forward_kg,
         outrigger_rad=t.outrigger_angle_rad,
         imu_height_m=_imu_height_m(model),
+        imu_ahead_m=_imu_ahead_m(model, t),
         full_lean_d_mps2=_full_lean_d_mps2(model, t),
     )
 
@@ -52,6 +53,15 @@ def _imu_height_m(model: mujoco.MjModel) -> float:
     mujoco.mj_resetDataKeyframe(model, data, model.keyframe("home").id)
     mujoco.mj_kinematics(model, data)
     return float(data.site_xpos[model.site("imu").id][2])
+
+
+def _imu_ahead_m(model: mujoco.MjModel, t: TableI) -> float:
+    """The IMU site ahead of the CoG (the point O whose lateral velocity V_oy the estimator is given), along x."""
+    data = mujoco.MjData(model)
+    mujoco.mj_resetDataKeyframe(model, data, model.keyframe("home").id)
+    mujoco.mj_kinematics(model, data)
+    x_cog = float(data.xpos[model.body("front_wheel").id][0]) - t.l_f_m
+    return float(data.site_xpos[model.site("imu").id][0]) - x_cog
 
 
 def _full_lean_d_mps2(model: mujoco.MjModel, t: TableI) -> float:

@@ -59,6 +59,7 @@ def build_state(tw) -> dict:
             "predicted_yaw_rate_rps": env.predicted_yaw_rate_rps,
             "speed_limit_mps": env.speed_limit_mps,
             "admissible": env.admissible,
+            "road_tilt_rad": env.road_tilt_rad,
         },
         "gains": tw.controller.gain_schedule.current.as_dict(),
         "law": tw.control_config.locomotion_law,
