@@ -199,6 +199,7 @@ class Controller:
         self._t = None
         self.attitude = ComplementaryFilter(self.config.attitude_filter_s, imu_height_m=self.geometry.imu_height_m)
         self.road = RoadTilt(self.config.road)  # the cross slope from the pitch (control/road.py): the governor's roll bound
+        self._road_quiet_s = 0.0  # how long the pitch has measured the road (_pitch_measures_the_road)
         self.roll_est_rad: float | None = None
         self._p1yd_applied = 0.0
         self.support_x_m = 0.0  # the support's displacement at standstill (standstill.support_feedback)
@@ -246,8 +247,11 @@ class Controller:
             self._apply_gains(gains_now)
         att = self._attitude(s, dt_s)
         if self.protected and att is not None and self.mode not in (SUPPORT, FALLEN):
-            # On the wheels the chassis' pitch against the road is fixed: the pitch measures the road.
-            self.road.step(att[0], att[1] if self.attitude.levelled else None, s.imu_gyro_rps, dt_s)
+            # The pitch measures the road once it has done so for the attitude filter's time constant:
+            # an error taken on outside (a swing, a crawl on the clamp) decays over that time.
+            self._road_quiet_s = self._road_quiet_s + dt_s if self._pitch_measures_the_road(s) else 0.0
+            quiet = self._road_quiet_s >= self.config.attitude_filter_s
+            self.road.step(att[0], att[1] if quiet else None, s.imu_gyro_rps, dt_s)
         # The estimator's attitude from the gyro and the accelerometer only (the IMU's own attitude
         # output only when asked for, for comparison).
         use_estimate = self.config.attitude_source == "estimator" and att is not None
@@ -572,6 +576,17 @@ class Controller:
         roll, pitch = self.attitude.step(s.imu_gyro_rps, s.imu_accel_mps2, v_ox, v_ox_dot, dt_s, v_oy)
         self.roll_est_rad = roll
         return roll, pitch
+
+    def _pitch_measures_the_road(self, s: Sensors) -> bool:
+        """On its wheels the chassis' pitch against the road is fixed, so the estimator's pitch measures
+        the road (control/road.py): standing, or riding with the rear steer inside the governor's bound.
+        Not in the transition's swing, nor in a crawl on the rear steer's clamp, where the pitch
+        estimate was seen 0.02-0.04 rad off for seconds (the accelerometer's compensation fails there)."""
+        if not self.attitude.levelled:
+            return False
+        if self.mode == STANDSTILL:
+            return True
+        return self.mode == LOCOMOTION and abs(s.rear_steer_rad) < self.config.governor.rear_steer_limit_rad
 
     def _ground_omega(self, e: Estimate) -> float:
         """omega_r as a wheel on the ground could have it (estimation.ground_wheel_speed), rad/s."""

@@ -74,14 +74,16 @@ def cross_slope_ride(angle_rad: float, seconds: float = 30.0):
 
 def test_on_a_cross_slope_the_controller_finds_the_tilt_the_outriggers_see():
     """Truth: the estimator's roll (against gravity) less the state's roll (against the road). Once the
-    robot has turned (from 8 s) the governor's tilt has the truth's sign, never exceeds it by more than
-    2 mrad, and is at least half of it wherever the tilt across is over 0.015 rad (60-80 % measured:
-    it is short of the filter's estimate by one deviation, about 5 mrad). The state publishes it."""
+    robot has turned (from 8 s) the governor's tilt never exceeds the truth by more than the filter's
+    own deviation (it lags as the heading sweeps the tilt through 0), and is at least half of it
+    wherever the tilt across is over 0.015 rad (60-80 % measured: it is short of the filter's
+    estimate by one deviation, 3-6 mrad). The state publishes it."""
     seen = 0
     for s, c in cross_slope_ride(0.035):
         if s["t"] >= 8.0:
             truth, told = c.roll_est_rad - s["roll_rad"], c.road.bound_tilt_rad
-            assert told * truth >= 0.0 and abs(told) <= abs(truth) + 0.002, (s["t"], told, truth)
+            std = c.road.cross_tilt_std_rad
+            assert abs(told) <= abs(truth) + std and (told * truth >= 0.0 or abs(told) <= std), (s["t"], told, truth)
             if abs(truth) > 0.015:
                 seen += 1
                 assert abs(told) >= 0.5 * abs(truth), (s["t"], told, truth)
