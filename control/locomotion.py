@@ -31,7 +31,7 @@ def v_ox(r_r_m: float, omega_r_rps: float, delta_r_rad: float) -> float:
 
 def v_ox_dot(r_r_m: float, omega_r_rps: float, omega_r_dot_rps2: float, delta_r_rad: float, delta_r_dot_rps: float) -> float:
     """dV_ox/dt = R_r (omega_r_dot cos(delta_r) - omega_r sin(delta_r) delta_r_dot), m/s^2: the time
-    derivative of v_ox. The steer's term is as large as the wheel's while the rear steer swings (a
+    derivative of v_ox (with Eq. (V_ry)). The steer's term is as large as the wheel's while the rear steer swings (a
     start, a hard turn): 0.3 m/s^2 at 0.6 m/s, 0.5 rad and 1 rad/s."""
     return r_r_m * (omega_r_dot_rps2 * math.cos(delta_r_rad) - omega_r_rps * math.sin(delta_r_rad) * delta_r_dot_rps)
 

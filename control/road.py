@@ -39,7 +39,8 @@ from control.rotations import euler_rates
 
 @dataclasses.dataclass
 class RoadTilt:
-    """The road-tilt filter of the module docstring. `cross_tilt_rad` is c, `cross_tilt_std_rad` its
+    """The road-tilt filter of the module docstring: the road under Table I's outrigger angle (the
+    outriggers touch at |phi_b - c| = 0.088 rad). `cross_tilt_rad` is c, `cross_tilt_std_rad` its
     posterior standard deviation, `bound_tilt_rad` the part the governor takes off, `heading_rad` psi."""
 
     cfg: RoadConfig = RoadConfig()
@@ -60,8 +61,9 @@ class RoadTilt:
         self.cross_tilt_std_rad = c.tilt_prior_rad
 
     def step(self, roll_rad: float, pitch_rad: float | None, gyro_rps, dt_s: float) -> float:
-        """One tick: the heading from the gyro; every update_s a pitch sample (None: the estimator
-        is not levelled yet, the heading only). Returns the tilt the governor takes off, rad."""
+        """One tick: the heading from the gyro (ZYX Euler rates); every update_s a pitch sample (None:
+        the pitch does not measure the road now, the heading only). Returns the tilt the governor
+        takes off, rad (its roll bound, Table I's outrigger angle against the road)."""
         _, yaw_rate = euler_rates(roll_rad, pitch_rad or 0.0, gyro_rps)
         self.heading_rad += yaw_rate * dt_s
         self._since_s += dt_s
@@ -72,7 +74,7 @@ class RoadTilt:
         return self.bound_tilt_rad
 
     def _update(self, pitch_rad: float, dt_s: float) -> None:
-        """The Kalman filter's predict (the walk) and correct (the pitch sample)."""
+        """The Kalman filter's predict (the walk) and correct (the pitch sample) of the module's model."""
         c = self.cfg
         # The walk, sized so that a steadily sampled component remembers about memory_s: a gain of
         # update_s / memory_s per sample is a walk of R (update_s / memory_s)^2 per sample.
