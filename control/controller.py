@@ -246,16 +246,16 @@ class Controller:
         if gains_now is not self._applied_gains:
             self._apply_gains(gains_now)
         att = self._attitude(s, dt_s)
+        # The estimator's attitude from the gyro and the accelerometer only (the IMU's own attitude
+        # output only when asked for, for comparison).
+        use_estimate = self.config.attitude_source == "estimator" and att is not None
+        e = estimate(s, self.geometry, att if use_estimate else None)
         if self.protected and att is not None and self.mode not in (SUPPORT, FALLEN):
             # The pitch measures the road once it has done so for the attitude filter's time constant:
             # an error taken on outside (a swing, a crawl on the clamp) decays over that time.
             self._road_quiet_s = self._road_quiet_s + dt_s if self._pitch_measures_the_road(s) else 0.0
             quiet = self._road_quiet_s >= self.config.attitude_filter_s
-            self.road.step(att[0], att[1] if quiet else None, s.imu_gyro_rps, dt_s)
-        # The estimator's attitude from the gyro and the accelerometer only (the IMU's own attitude
-        # output only when asked for, for comparison).
-        use_estimate = self.config.attitude_source == "estimator" and att is not None
-        e = estimate(s, self.geometry, att if use_estimate else None)
+            self.road.step(e.yaw_rate_rps, att[1] if quiet else None, dt_s)
         self._filter_wheel_accel(e.omega_r_rps, e.delta_r_rad, dt_s)
         self.ground_wheel_rps = ground_wheel_speed(self.ground_wheel_rps, e.omega_r_rps, dt_s, self.ground_accel_max_rps2)
         d = inputs.arbitrate(s.grip_pull, s.grip_steer, self._ramped_remote(remote, dt_s), self.rider_present,

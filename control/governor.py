@@ -207,7 +207,7 @@ class GovernorStatus:
     predicted_yaw_rate_rps: float = 0.0
     speed_limit_mps: float = 0.0
     admissible: bool = True  # the present state and references inside the admissible set
-    road_tilt_rad: float = 0.0  # the road's cross tilt c the roll was bounded from
+    road_tilt_rad: float = 0.0  # the road's cross tilt c the roll is bounded from
 
 
 class Governor:
@@ -302,7 +302,7 @@ class Governor:
             road_tilt_rad: the road's cross tilt c (control/road.py): the roll is bounded as |phi_b - c|,
                 the outriggers' clearance from the road, not from gravity's vertical.
         """
-        self.tilt_rad = road_tilt_rad
+        self.tilt_rad = self.status.road_tilt_rad = road_tilt_rad  # used from the next decision on
         self._since_s += dt_s
         if self._since_s + 1e-9 >= self.cfg.period_s:
             elapsed, self._since_s = min(self._since_s, self.cfg.period_s), 0.0
@@ -313,8 +313,6 @@ class Governor:
         """One decision of the governor (step), dt_s after the last."""
         dc = self.held_center_mps2()
         i = self.bin_of(v_ox_mps)
-        # The rows of the two grid speeds around V_ox (the model is frozen at a grid speed).
-        free = self.pair_free[i] @ x0 + self.pair_dist[i] * dc - self.pair_tilt_rows * self.tilt_rad
         ref, room = self.pair_ref[i], self.pair_room[i]
         v = self.v_applied.copy()
         wanted = np.asarray(request, dtype=float)
@@ -322,7 +320,7 @@ class Governor:
         step_f = self.cfg.front_steer_rate_rps * dt_s
         target = wanted.copy()
         target[0] = v[0] + max(-step_f, min(step_f, wanted[0] - v[0]))
-        base = free + ref @ v
+        base = self._pair_rows(i, x0, v, dc)
         admissible = excess(base, room) <= 0.0
         limited = []
         for j, name in ((1, "p1yd"), (2, "lean"), (0, "steer")):
@@ -376,7 +374,7 @@ class Governor:
     def _speed_for_steer(self, x0: np.ndarray, v: np.ndarray, delta_f_rad: float, dc: float) -> float:
         """The grid speed at which the asked steer turns tightest inside the set (the other references as
         applied, from x0): the steer the set admits there, and the steady yaw rate it gives."""
-        base = self.free @ x0 + self.ref @ v + self.dist * dc - self.tilt_rows * self.tilt_rad  # (speeds, rows)
+        base = self._rows(slice(None), x0, v, dc)  # (speeds, rows)
         move = delta_f_rad - v[0]
         slope = self.ref[:, :, 0] * move
         room = self.room
@@ -392,8 +390,16 @@ class Governor:
         yaw = self.speeds_mps * (steer - tan_r) / self.l
         return float(self.speeds_mps[int(np.argmax(np.abs(yaw)))])
 
+    def _rows(self, k, x0: np.ndarray, v: np.ndarray, dc: float) -> np.ndarray:
+        """The predicted rows at grid speed(s) k, scaled by their limits, the road's tilt off the roll rows."""
+        return self.free[k] @ x0 + self.ref[k] @ v + self.dist[k] * dc - self.tilt_rows * self.tilt_rad
+
+    def _pair_rows(self, i: int, x0: np.ndarray, v: np.ndarray, dc: float) -> np.ndarray:
+        """The rows of the two grid speeds around bin i (the model is frozen at a grid speed)."""
+        return self.pair_free[i] @ x0 + self.pair_ref[i] @ v + self.pair_dist[i] * dc - self.pair_tilt_rows * self.tilt_rad
+
     def _admissible_at(self, k: int, x0: np.ndarray, v: np.ndarray, dc: float) -> float:
-        return excess(self.free[k] @ x0 + self.ref[k] @ v + self.dist[k] * dc - self.tilt_rows * self.tilt_rad, self.room[k])
+        return excess(self._rows(k, x0, v, dc), self.room[k])
 
     def _speed_limit(self, i: int, v_ox_mps: float, x0: np.ndarray, v: np.ndarray, dc: float, admissible: bool) -> float:
         """The drive's speed limit: the next grid speed up if (x0, v) is admissible there too, else
@@ -406,12 +412,11 @@ class Governor:
         # Outside the set here: the neighbouring grid speed that brings it back the most (down when
         # the roll binds, its response falling with V_ox, Eq. (K_P); up at a crawl, where the rear
         # steer binds); neither: hold the speed. Never a brake into the crawl.
-        tilt = self.pair_tilt_rows * self.tilt_rad
-        here = excess(self.pair_free[i] @ x0 + self.pair_ref[i] @ v + self.pair_dist[i] * dc - tilt, self.pair_room[i])
+        here = excess(self._pair_rows(i, x0, v, dc), self.pair_room[i])
         best, best_k = here, i
         for k in (i - 2, i + 1) if v_ox_mps < self.cfg.crawl_speed_mps else (i - 2,):
             if 0 <= k <= top:
-                e = excess(self.pair_free[k] @ x0 + self.pair_ref[k] @ v + self.pair_dist[k] * dc - tilt, self.pair_room[k])
+                e = excess(self._pair_rows(k, x0, v, dc), self.pair_room[k])
                 if e < best - 1e-9:
                     best, best_k = e, k
         return float(self.speeds_mps[best_k])

@@ -34,7 +34,6 @@ import math
 import numpy as np
 
 from control.config import RoadConfig
-from control.rotations import euler_rates
 
 
 @dataclasses.dataclass
@@ -60,12 +59,12 @@ class RoadTilt:
         self.cov = np.diag([c.pitch_prior_rad**2, c.tilt_prior_rad**2, c.tilt_prior_rad**2])
         self.cross_tilt_std_rad = c.tilt_prior_rad
 
-    def step(self, roll_rad: float, pitch_rad: float | None, gyro_rps, dt_s: float) -> float:
-        """One tick: the heading from the gyro (ZYX Euler rates); every update_s a pitch sample (None:
-        the pitch does not measure the road now, the heading only). Returns the tilt the governor
-        takes off, rad (its roll bound, Table I's outrigger angle against the road)."""
-        _, yaw_rate = euler_rates(roll_rad, pitch_rad or 0.0, gyro_rps)
-        self.heading_rad += yaw_rate * dt_s
+    def step(self, yaw_rate_rps: float, pitch_rad: float | None, dt_s: float) -> float:
+        """One tick: the heading from the yaw rate (the estimate's, ZYX Euler rates of the gyro); every
+        update_s a pitch sample (None: the pitch does not measure the road now, the heading only).
+        Returns the tilt the governor takes off, rad (its roll bound, Table I's outrigger angle
+        against the road)."""
+        self.heading_rad += yaw_rate_rps * dt_s
         self._since_s += dt_s
         if pitch_rad is None or self._since_s + 1e-9 < self.cfg.update_s:
             return self.bound_tilt_rad

@@ -27,7 +27,7 @@ def synthetic_ride(gradient, yaw_rate_of_t, seconds: float, p0_rad: float = 0.00
         r = yaw_rate_of_t(k * DT_S)
         psi += r * DT_S
         pitch = p0_rad - (gradient[0] * math.cos(psi) + gradient[1] * math.sin(psi)) + noise_rad * rng.standard_normal()
-        road.step(0.0, pitch, (0.0, 0.0, r), DT_S)
+        road.step(r, pitch, DT_S)
     return road, -gradient[0] * math.sin(psi) + gradient[1] * math.cos(psi)
 
 
