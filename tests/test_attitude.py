@@ -75,3 +75,44 @@ def test_the_controller_balances_on_the_estimate_by_default():
     assert st["mode"] == "locomotion" and st["outrigger_events"] == 0 and abs(st["roll_rad"]) < 0.02
     with pytest.raises(ValueError, match="attitude_source"):
         Twin(control=ControlConfig(attitude_source="magic"))
+
+
+# A start with a full lean held and full steer that lands the rear steer on its clamp at a crawl: a
+# 62 kg rider on a plant varied as the campaign varies it (CoG 1.75 cm up, gyro bias 2.5 mrad/s).
+CRAWL_PLANT = dict(rider=True, seed=1728930578, rider_mass_kg=62.252, cog_height_offset_m=0.0175,
+                   sensors=dict(imu_roll_noise_rad=0.00095, imu_roll_bias_rad=-0.0028, gyro_noise_rps=0.0038,
+                                gyro_bias_rps=0.0025, encoder_noise_rad=0.00076, wheel_speed_noise_rps=0.019,
+                                grip_noise=0.019, latency_steps=1, accel_noise_mps2=0.02, accel_bias_mps2=0.0))
+CRAWL_INPUTS = [(0, dict(lean_rad=0.3, throttle=0.0, steer=1.0)), (87, dict(lean_rad=0.0, throttle=0.0, steer=-1.0)),
+                (234, dict(lean_rad=0.0, throttle=0.0, steer=1.0)), (295, dict(lean_rad=0.3, throttle=1.0, steer=-1.0))]
+
+
+def _crawl_on_the_clamp_error() -> tuple[float, float]:
+    """The estimate's largest error while riding with the rear steer on its clamp, and how long it was there."""
+    from twin.campaign.trace import Plant
+
+    tw = Plant(**CRAWL_PLANT).build()
+    tw.reset()
+    inputs = dict(CRAWL_INPUTS)
+    worst, on_clamp_s = 0.0, 0.0
+    for k in range(480):
+        if k in inputs:
+            tw.set_rider(**inputs[k])
+        st = tw.step(0.01)
+        if st["mode"] == "locomotion" and abs(st["delta_r_rad"]) > 0.85:
+            worst = max(worst, abs(st["roll_est_rad"] - st["roll_rad"]))
+            on_clamp_s += 0.01
+    return worst, on_clamp_s
+
+
+def test_on_the_rear_steers_clamp_the_tyres_creep_and_the_gyro_alone_carries_the_estimate(monkeypatch):
+    """There the body slides sideways while the wheels' kinematics say its lateral velocity holds, and
+    the accelerometer's compensation (which takes V_oy from them) reads the slide as roll."""
+    from control.controller import Controller
+
+    worst, on_clamp_s = _crawl_on_the_clamp_error()
+    assert on_clamp_s > 1.0  # the case: over a second in a crawl on the clamp
+    assert worst < 0.01, worst  # measured 0.005 rad over 1.2 s on the clamp
+    monkeypatch.setattr(Controller, "_kinematics_hold", lambda self, s: True)  # blend the accelerometer there too
+    worst_blended, _ = _crawl_on_the_clamp_error()
+    assert worst_blended > 2 * worst, (worst_blended, worst)  # measured 0.027 rad, a third of the clearance
