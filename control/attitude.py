@@ -16,10 +16,7 @@ the IMU's kinematic acceleration from what the controller knows without the simu
 a = (V_ox_dot, omega_z V_ox, -omega_y V_ox) (forward speed V_ox from the rear wheel, Eq. (V_ry)'s
 family; body rates from the gyro), and blend only what is left, which is gravity plus the
 transients the time constant averages away. `trust` falls to 0 while |f| departs from g by
-more than a few percent: a jolt is not gravity. And it is 0 where the wheels' kinematics the
-compensation rests on do not hold (`kinematics_hold`: the controller says when; riding on the
-rear steer's clamp the tyres creep sideways, and the accelerometer read the slide as 0.02 rad of
-roll): there the gyro alone carries the estimate.
+more than a few percent: a jolt is not gravity.
 """
 
 from __future__ import annotations
@@ -74,12 +71,9 @@ class ComplementaryFilter:
         return self.roll_rad is not None and self.t_s >= self.levelling_s
 
     def step(self, gyro_rps, accel_mps2, v_ox_mps: float, v_ox_dot_mps2: float, dt_s: float,
-             v_oy_mps: float = 0.0, kinematics_hold: bool = True) -> tuple[float, float]:
+             v_oy_mps: float = 0.0) -> tuple[float, float]:
         """One sample. v_oy_mps: the body's lateral velocity from the steering (the robot crabs when
-        the rear wheel steers: V_oy = (L_f/L) V_ry + (L_r/L) V_ox delta_f, control/closed_loop.py).
-        kinematics_hold: False where the wheels' kinematics the compensation rests on are known not to
-        hold (the tyres creep sideways with the rear steer far out): the gyro alone carries the estimate
-        there, and the accelerometer is not blended."""
+        the rear wheel steers: V_oy = (L_f/L) V_ry + (L_r/L) V_ox delta_f, control/closed_loop.py)."""
         p, q, r = gyro_rps
         fx, fy, fz = accel_mps2
         if dt_s > 0:
@@ -112,7 +106,7 @@ class ComplementaryFilter:
         tau = min(self.tau_s, 0.02 + self.tau_s * self.t_s / self.levelling_s)
         norm = math.sqrt(fx * fx + fy * fy + fz * fz)
         trust = min(1.0, max(0.0, 2.0 - abs(norm - G_MPS2) / (self.trust_band * G_MPS2)))
-        k = trust * min(1.0, dt_s / tau) if kinematics_hold else 0.0
+        k = trust * min(1.0, dt_s / tau)
         self.roll_rad += roll_rate * dt_s + k * (roll_g - self.roll_rad)
         self.pitch_rad += pitch_rate * dt_s + k * (pitch_g - self.pitch_rad)
         return self.roll_rad, self.pitch_rad

@@ -573,24 +573,14 @@ class Controller:
         v_ry = locomotion.v_ry(g.r_r_m, s.rear_wheel_rps, s.rear_steer_rad)
         v_oy = (g.l_f_m / g.l_m) * v_ry + ((g.l_m - g.l_f_m) / g.l_m) * v_ox * s.front_steer_rad
         v_oy += s.imu_gyro_rps[2] * g.imu_ahead_m  # at the IMU, not at the CoG: the yaw's share (rigid body)
-        roll, pitch = self.attitude.step(s.imu_gyro_rps, s.imu_accel_mps2, v_ox, v_ox_dot, dt_s, v_oy,
-                                         self._kinematics_hold(s))
+        roll, pitch = self.attitude.step(s.imu_gyro_rps, s.imu_accel_mps2, v_ox, v_ox_dot, dt_s, v_oy)
         self.roll_est_rad = roll
         return roll, pitch
-
-    def _kinematics_hold(self, s: Sensors) -> bool:
-        """The wheels' kinematics the accelerometer's compensation takes V_oy and V_ox_dot from hold:
-        everywhere but riding on the rear steer's clamp with the steering law pushing on into it
-        (at_clamp). There the wheel can turn no further and the tyres creep sideways (the body's
-        lateral velocity grew 0.17 m/s per second while the kinematics said it held), which the
-        accelerometer read as 0.02 rad of roll; for the clamp's second or so, the gyro's bias
-        (a few mrad/s) costs less."""
-        return not (self.mode == LOCOMOTION and self.at_clamp)
 
     def _pitch_measures_the_road(self, s: Sensors) -> bool:
         """On its wheels the chassis' pitch against the road is fixed, so the estimator's pitch measures
         the road (control/road.py): standing, or riding with the rear steer inside the governor's bound.
-        Not in the transition's swing, nor in a crawl near the rear steer's clamp, where the pitch
+        Not in the transition's swing, nor in a crawl on the rear steer's clamp, where the pitch
         estimate was seen 0.02-0.04 rad off for seconds (the accelerometer's compensation fails there)."""
         if not self.attitude.levelled:
             return False

@@ -409,22 +409,17 @@ class Governor:
             if i < top and self._admissible_at(i + 1, x0, v, dc) <= 0.0:
                 return float(self.speeds_mps[i + 1])
             return float(self.speeds_mps[i])
-        # Outside the set here: the neighbouring grid speed that brings it back the most, by the summed
-        # violation as for the references (down when the roll binds, its response falling with V_ox,
-        # Eq. (K_P); up at a crawl, where the rear steer binds); neither: hold the limit as applied,
-        # not the grid speed above V_ox, which the gait's surges would ratchet up. Never a brake into
-        # the crawl.
-        best = violation(self._pair_rows(i, x0, v, dc), self.pair_room[i])
-        best_k = None
+        # Outside the set here: the neighbouring grid speed that brings it back the most (down when
+        # the roll binds, its response falling with V_ox, Eq. (K_P); up at a crawl, where the rear
+        # steer binds); neither: hold the speed. Never a brake into the crawl.
+        here = excess(self._pair_rows(i, x0, v, dc), self.pair_room[i])
+        best, best_k = here, i
         for k in (i - 2, i + 1) if v_ox_mps < self.cfg.crawl_speed_mps else (i - 2,):
             if 0 <= k <= top:
-                e = violation(self._pair_rows(k, x0, v, dc), self.pair_room[k])
+                e = excess(self._pair_rows(k, x0, v, dc), self.pair_room[k])
                 if e < best - 1e-9:
                     best, best_k = e, k
-        if best_k is not None:
-            return float(self.speeds_mps[best_k])
-        held = self.speeds_mps[i] if self.v_limit_mps is None else min(self.v_limit_mps, self.speeds_mps[i])
-        return float(held)
+        return float(self.speeds_mps[best_k])
 
     # -- outside locomotion -------------------------------------------------------------------
     def limit_p1yd(self, p1yd_m: float) -> float:

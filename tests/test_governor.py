@@ -205,31 +205,3 @@ def test_outside_the_set_a_request_back_toward_zero_is_taken():
     assert not gov.status.admissible
     assert abs(gov.v_applied[1]) <= 0.5 * 0.033 + 1e-9  # at least half-way back (held at 0.033 by the worst row)
     assert gov.v_applied[0] == pytest.approx(0.3)  # the steer asked for is not a move toward 0: not taken over
-
-
-def _steady_turn(v_mps: float, refs: np.ndarray) -> np.ndarray:
-    """The model's steady state [P1y, V_by, V_ry, delta_f] under held references at a frozen speed."""
-    a, b, _, _, _ = running_model(G.omega_rps, v_mps, G.l_m, G.l_f_m, *LAMBDAS, C.governor.steer_servo_s)
-    return -np.linalg.solve(a, b @ refs)
-
-
-def test_outside_the_set_the_speed_limit_does_not_ratchet_up_with_the_speed():
-    """Riderless, the remote's lean held at 0.03 m: at 1.16 m/s its steady roll is past the bound, and
-    slowing lessens the summed violation, so the limit goes down a grid pair. Where no neighbour is
-    better the applied limit holds: the grid speed above V_ox would follow every surge of the gait
-    up (the robot crept from 1.1 to 1.4 m/s outside the set with the lean held)."""
-    gov = governor(rider=False)
-    refs = np.array([0.0, 0.03, 0.0])
-    x0 = _steady_turn(1.16, refs)
-    gov.reset()
-    gov.v_applied = refs.copy()
-    gov.v_limit_mps = 1.1
-    i = gov.bin_of(1.16)
-    assert gov._admissible_at(i, x0, refs, 0.0) > 0.0  # outside the set at 1.2 m/s
-    limit = gov._speed_limit(i, 1.16, x0, refs, 0.0, admissible=False)
-    assert limit == pytest.approx(float(gov.speeds_mps[i - 2]))  # down: the roll binds
-    # A present roll past the bound that no speed moves (the t = 0 rows): the applied limit holds.
-    x_far = x0.copy()
-    x_far[0] *= 3.0
-    limit = gov._speed_limit(i, 1.16, x_far, np.zeros(3), 0.0, admissible=False)
-    assert limit <= 1.1 + 1e-9
