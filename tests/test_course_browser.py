@@ -3,6 +3,7 @@ headless Chromium against the whole service; the lap timer, gates and summary ag
 
 from __future__ import annotations
 
+import json
 import re
 import time
 
@@ -64,7 +65,9 @@ def test_a_keyboard_lap_of_the_stop_box_shows_the_timer_gates_and_summary(servic
 
         page.keyboard.down("ArrowUp")
         deadline = time.monotonic() + 60.0
-        while time.monotonic() < deadline and keep_to_the_line()["base"]["pos_m"][0] < 20.3:
+        # Braking at 21.0 m stops it near the box's middle (22 m; about 1 m of stopping at 1.2 m/s): braked at
+        # 20.3 m it stopped 0.3 m past the box's near edge, and a slower approach left it short.
+        while time.monotonic() < deadline and keep_to_the_line()["base"]["pos_m"][0] < 21.0:
             pass
         page.keyboard.up("ArrowUp")
         assert page.text_content("#lap-gates") == "1/1"  # the approach gate at 10 m, passed on the way
@@ -76,7 +79,8 @@ def test_a_keyboard_lap_of_the_stop_box_shows_the_timer_gates_and_summary(servic
         page.keyboard.up("ArrowDown")
         assert _wait(lambda: not page.is_hidden("#lap-summary"), 10.0), service.client.get("/api/course").json()
         st = service.client.get("/api/course").json()
-        assert st["finished"] and st["completed"] and st["stopped_in_box"], st
+        # The whole lap record on a failure (pytest shortens a dict): which of box, gates, street missed.
+        assert st["finished"] and st["completed"] and st["stopped_in_box"], "lap record: " + json.dumps(st)
         summary = page.text_content("#lap-summary")
         assert f"finished in {st['lap_time_s']:.1f} s" in summary and "1/1 gates" in summary
         assert "0 cones touched" in summary and "stopped in the box" in summary and "model riders' median" in summary
