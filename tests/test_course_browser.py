@@ -10,6 +10,7 @@ import time
 import pytest
 
 from server.testing import Service, launch_chromium, wait_for
+from twin import courses
 
 
 @pytest.fixture(scope="module")
@@ -23,6 +24,9 @@ def service():
 
 
 _wait = wait_for  # server/testing.py
+
+
+STOPPING_M = 1.0  # the robot's stop under the keyboard's brake from the 1.2 m/s the governor holds with a rider
 
 
 def test_a_keyboard_lap_of_the_stop_box_shows_the_timer_gates_and_summary(service):
@@ -65,9 +69,11 @@ def test_a_keyboard_lap_of_the_stop_box_shows_the_timer_gates_and_summary(servic
 
         page.keyboard.down("ArrowUp")
         deadline = time.monotonic() + 60.0
-        # Braking at 21.0 m stops it near the box's middle (22 m; about 1 m of stopping at 1.2 m/s): braked at
-        # 20.3 m it stopped 0.3 m past the box's near edge, and a slower approach left it short.
-        while time.monotonic() < deadline and keep_to_the_line()["base"]["pos_m"][0] < 21.0:
+        # Brake a stopping distance before the box's middle: a rider aiming at
+        # the box's near edge stops short of it whenever the approach is a little slower.
+        box = courses.load("stop_box").stop_box
+        brake_at_m = 0.5 * (box.x_min_m + box.x_max_m) - STOPPING_M
+        while time.monotonic() < deadline and keep_to_the_line()["base"]["pos_m"][0] < brake_at_m:
             pass
         page.keyboard.up("ArrowUp")
         assert page.text_content("#lap-gates") == "1/1"  # the approach gate at 10 m, passed on the way
