@@ -13,28 +13,18 @@ from typing import NamedTuple
 
 import numpy as np
 
-from control import clearance, fore_aft, front_rear, inputs, locomotion, neck, standstill
+from control import fore_aft, front_rear, inputs, locomotion, standstill
 from control.closed_loop import delta_f_model_dot
 from control.governor import Governor, GovernorStatus
 from control.estimation import Estimate, estimate, ground_wheel_speed
 from control.gains import GainSchedule, Gains, check_stable
-from control.config import CONTROLLERS, FORELIMBS, LIMBS, LOCOMOTION_LAWS, ControlConfig, RobotGeometry, speed_limit_mps
+from control.config import CONTROLLERS, LIMBS, LOCOMOTION_LAWS, ControlConfig, RobotGeometry, speed_limit_mps
 from control.attitude import ComplementaryFilter
 from control.road import RoadTilt
-from control.cpg import Cpg
-from control.ik import LevenbergMarquardtIK
+from control.limbs import JOINTS, Limbs
 from control.mode import FALLEN, HALF_PI, LOCOMOTION, STANDSTILL, SUPPORT, TRANSITION, ModeMachine
-from control.trajectory import in_stance, stance_fraction, toe_target
 from control.transition import vectoring
 from control.vef import VirtualExternalForce, v_by_model_dot
-
-NECK_JOINTS = ("neck_yaw", "neck_pitch")
-LIMB_JOINTS = {  # the joint names of each limb, root to foot: the one list (twin/sensors.py reads it)
-    "LF": ("lf_shoulder", "lf_elbow", "lf_foot"),
-    "RF": ("rf_shoulder", "rf_elbow", "rf_foot"),
-    "LH": ("lh_hip", "lh_knee"),
-    "RH": ("rh_hip", "rh_knee"),
-}
 
 
 class Telemetry(NamedTuple):
@@ -148,15 +138,7 @@ class Controller:
         self._fr_active = False
         self.gain_schedule = GainSchedule(Gains.from_config(config))  # live tuning (control/gains.py)
         self._applied_gains: Gains | None = None
-        tc = config.trajectory  # each limb's stance fraction follows from its stroke (trajectory.stance_fraction)
-        self.duty_by_limb = {
-            j: stance_fraction(tc.w_traj_fore_m if j in FORELIMBS else tc.w_traj_hind_m, config.gait.pi_over_w_traj_per_m)
-            for j in LIMBS
-        }
-        self.ik = {
-            j: LevenbergMarquardtIK(geometry.forelimb if j in FORELIMBS else geometry.hindlimb, track_pitch=j in FORELIMBS)
-            for j in LIMBS
-        }
+        self.limbs = Limbs(geometry, config)  # a batch of one (control/limbs.py)
         self.reset()
         self._apply_gains(self.gain_schedule.current)  # k_xi, the poles and the VEF's gains
 
@@ -164,7 +146,6 @@ class Controller:
     def reset(self, standstill_sign: float = 1.0, joint_pos_rad: dict | None = None) -> None:
         c = self.config
         self.modes = ModeMachine(self.mode_config, standstill_sign)
-        self.cpg = Cpg(c.gait)
         g = self.gain_schedule.current
         self.vef = VirtualExternalForce(g.k_dob, g.k_vef)
         if self.governor is not None:
@@ -180,21 +161,9 @@ class Controller:
         self.delta_f_rad = 0.0  # the front steer commanded last tick, and its rate
         self.delta_f_rate_rps = 0.0
         self._alpha_dt, self._alpha = None, 0.0
-        self.limb_clock_s = 0.0
-        self.limb_elapsed_s = 0.0
-        self.support_blend = 0.0
-        self.q_limb = {}
-        for j in LIMBS:
-            lower, upper = self.ik[j].lower, self.ik[j].upper
-            if joint_pos_rad is not None:
-                q = np.array([joint_pos_rad[n] for n in LIMB_JOINTS[j]])
-            else:
-                q = 0.5 * (lower + upper)
-            self.q_limb[j] = np.clip(q, lower, upper).tolist()
-        self.neck_cmd = {"neck_yaw": 0.0, "neck_pitch": 0.0}
+        # The limbs from the pose the robot was reset in, which is also the fallen mode's rest pose.
+        self.limbs.reset(joint_pos_rad)
         self._update_joint_targets()
-        # The rest pose of the fallen mode: the pose the robot was reset in.
-        self._rest_q_limb = {j: list(q) for j, q in self.q_limb.items()}
         self._rest_targets = self._joint_targets
         self._t = None
         self.attitude = ComplementaryFilter(self.config.attitude_filter_s, imu_height_m=self.geometry.imu_height_m)
@@ -288,7 +257,7 @@ class Controller:
                    and abs(e.yaw_rate_rps) < mc.start_abort_margin * mc.start_yaw_rate_max_rps)
         v_ox_ground = locomotion.v_ox(self.geometry.r_r_m, self._ground_omega(e), e.delta_r_rad)
         mode = self.modes.update(d.wants_motion, v_ox_ground, e.delta_r_rad, support_requested,
-                                 feet_down=self.support_blend > 0.02, fallen=fallen, upright=upright, still=still,
+                                 feet_down=self.limbs.support_blend > 0.02, fallen=fallen, upright=upright, still=still,
                                  settled=settled)
         if mode == FALLEN:
             return mode
@@ -374,8 +343,9 @@ class Controller:
         pushing = abs(self.rear_steer_target_rad) >= lim and rate * self.rear_steer_target_rad > 0.0
         self.at_clamp = self.protected and pushing
         self.tau_fore_aft_nm = (
-            fore_aft.perturbation_torque(self.cpg.theta_rad, c.fore_aft.accel_amplitude_mps2, g.m_kg, g.r_r_m, self.duty_by_limb)
-            if c.fore_aft.enabled and self.cpg.gait != "stop"
+            fore_aft.perturbation_torque(self.limbs.cpg.theta_rad, c.fore_aft.accel_amplitude_mps2, g.m_kg, g.r_r_m,
+                                         self.limbs.duty_by_limb)
+            if c.fore_aft.enabled and self.limbs.stepping()
             else 0.0
         )
         if not self.protected:
@@ -535,8 +505,7 @@ class Controller:
         if self.governor is not None:
             self.governor.reset()
         if self._joint_targets is not self._rest_targets:
-            self.q_limb = {j: list(q) for j, q in self._rest_q_limb.items()}
-            self.neck_cmd = {"neck_yaw": 0.0, "neck_pitch": 0.0}
+            self.limbs.rest()
             self._joint_targets = self._rest_targets
         self._t = Telemetry(e.roll_rad, e.roll_rate_rps, e.yaw_rate_rps, e.p1y_m, e.p1y_dot_mps, self._p1yd_applied,
                             e.v_ox_mps, e.v_ry_mps, e.v_by_mps, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
@@ -605,48 +574,16 @@ class Controller:
         self.prev_wheel_rps, self.prev_rear_steer_rad = omega_r, delta_r
 
     def _limbs(self, dt_s: float, v_ox: float, roll: float, yaw_rate: float, support: bool) -> None:
-        """CPG, gait, toe trajectories and IK at the limb rate."""
-        c, g = self.config, self.geometry
-        # Limbs at limb_rate_hz on average: the clock carries the remainder, h is the true elapsed time.
-        self.limb_clock_s += dt_s
-        self.limb_elapsed_s += dt_s
-        period = 1.0 / c.gait.limb_rate_hz
-        if self.limb_clock_s + 1e-12 < period:
-            return
-        h = self.limb_elapsed_s
-        self.limb_clock_s -= period
-        self.limb_elapsed_s = 0.0
-        self.cpg.step(v_ox, h)
-        tau_support = 0.5  # s, blend time into and out of the support posture
-        self.support_blend += ((1.0 if support else 0.0) - self.support_blend) * min(1.0, h / tau_support)
-        tc = c.trajectory
-        for j in LIMBS:
-            fore = j in FORELIMBS
-            depth = clearance.ground_clearance_depth(j, g.l_h_m[j], g.l_w_m, roll, tc.l_clr_m)
-            # The servo lags a moving target (TrajectoryConfig.servo_lead_s): aim where the toe is due then.
-            theta_lead = self.cpg.theta_rad[j] + self.cpg.phase_rate_rps[j] * tc.servo_lead_s
-            target = toe_target(theta_lead, depth, fore, tc, self.duty_by_limb[j])
-            # When the limb phases stand still (stop gait converged) the feet come down.
-            moving = min(1.0, abs(self.cpg.phase_rate_rps[j]) / 0.5)
-            z = -depth + (target.z_m + depth) * moving
-            x, pitch = target.x_m, target.pitch_rad * moving
-            if self.support_blend > 1e-3:
-                xs = tc.x_center_fore_m if fore else tc.x_center_hind_m
-                zs = -(depth + tc.support_depth_extra_m)
-                b = self.support_blend
-                x, z, pitch = (1 - b) * x + b * xs, (1 - b) * z + b * zs, (1 - b) * pitch
-            # One warm-started LM iteration per limb tick: the target moves a few mm per tick.
-            self.q_limb[j] = self.ik[j].solve_list(self.q_limb[j], (x, z), pitch, iterations=1)
-        self.neck_cmd = {
-            "neck_yaw": neck.neck_yaw(yaw_rate, c.neck.yaw_gain_s, c.neck.yaw_limit_rad),
-            "neck_pitch": neck.neck_pitch(self.cpg.theta_cpg_rad, c.neck.g_neck_rad),
-        }
-        self._update_joint_targets()
+        """CPG, gait, toe trajectories and IK at the limb rate (control/limbs.py)."""
+        if self.limbs.step(dt_s, v_ox, roll, yaw_rate, support):
+            self._update_joint_targets()
 
     def _update_joint_targets(self) -> None:
-        targets = {name: float(q) for j in LIMBS for name, q in zip(LIMB_JOINTS[j], self.q_limb[j])}
-        targets.update(self.neck_cmd)
-        self._joint_targets = targets
+        self._joint_targets = dict(zip(JOINTS, self.limbs.targets()))
+
+    @property
+    def gait(self) -> str:
+        return self.limbs.gait_name()
 
     @property
     def protection_status(self) -> GovernorStatus:
@@ -661,20 +598,17 @@ class Controller:
     def telemetry(self) -> dict:
         """The controller's internal values for the state dict (all floats, SI units)."""
         out = self.t
+        cpg = self.limbs.cpg
         out.update(
             mode=self.mode,
             start_wait=self.modes.start_wait,
-            gait=self.cpg.gait,
+            gait=self.gait,
             roll_est_rad=self.roll_est_rad,
-            theta_cpg_rad=self.cpg.theta_cpg_rad,
+            theta_cpg_rad=cpg.theta_cpg_rad,
             limbs={
-                j: {
-                    "phase_rad": self.cpg.theta_rad[j],
-                    "phase_d_rad": self.cpg.theta_d_rad[j],
-                    "stance": bool(in_stance(self.cpg.theta_rad[j], self.duty_by_limb[j])),
-                }
+                j: {"phase_rad": cpg.theta_rad[j], "phase_d_rad": cpg.theta_d_rad[j], "stance": bool(self.limbs.stance(j))}
                 for j in LIMBS
             },
-            neck=dict(yaw_rad=self.neck_cmd["neck_yaw"], pitch_rad=self.neck_cmd["neck_pitch"]),
+            neck=dict(yaw_rad=self.limbs.neck_rad[0], pitch_rad=self.limbs.neck_rad[1]),
         )
         return out

@@ -1,10 +1,14 @@
-"""Rhythm generation: CPG phase, gait selection, per-limb phase lag (paper Sec. III-A)."""
+"""Rhythm generation: CPG phase, gait selection, per-limb phase lag (paper Sec. III-A).
+
+Over a batch (control/arrays.py): each value is a float for one robot or an array over N robots;
+gaits are indices into GAITS, so that they fit in an array.
+"""
 
 from __future__ import annotations
 
 import math
 
-
+from control.arrays import batch_namespace, namespace
 from control.config import LIMBS, GaitConfig
 
 # Table II: phase offsets Delta theta_j (rad) per gait, for LF, RF, LH, RH.
@@ -14,20 +18,19 @@ PHASE_OFFSETS_RAD = {
     "gallop": {"LF": math.pi, "RF": math.pi, "LH": 0.0, "RH": 0.0},
 }
 GAITS = ("stop", "trot", "gallop")
+STOP, TROT, GALLOP = 0, 1, 2  # indices into GAITS
+_OFFSETS_BY_GAIT = {j: tuple(PHASE_OFFSETS_RAD[g][j] for g in GAITS) for j in LIMBS}
 
 
-def cpg_phase_rate(v_ox_mps: float, pi_over_w_traj_per_m: float = 3.5) -> float:
+def cpg_phase_rate(v_ox_mps, pi_over_w_traj_per_m: float = 3.5):
     """d theta_CPG / dt = (pi / w_traj) V_ox, rad/s. Paper Eq. (theta_CPG)."""
     return pi_over_w_traj_per_m * v_ox_mps
 
 
-def gait_for_speed(v_ox_mps: float, eps_v_mps: float = 0.05, v_th_mps: float = 1.5) -> str:
-    """Table II without memory: stop below eps_v, trot up to v_th, gallop above."""
-    if v_ox_mps < eps_v_mps:
-        return "stop"
-    if v_ox_mps <= v_th_mps:
-        return "trot"
-    return "gallop"
+def gait_for_speed(v_ox_mps, eps_v_mps: float = 0.05, v_th_mps: float = 1.5):
+    """Table II without memory, as an index into GAITS: stop below eps_v, trot up to v_th, gallop above."""
+    xp = namespace(v_ox_mps)
+    return xp.where(v_ox_mps < eps_v_mps, STOP, xp.where(v_ox_mps <= v_th_mps, TROT, GALLOP))
 
 
 class GaitSelector:
@@ -43,51 +46,48 @@ class GaitSelector:
     this is exactly ``gait_for_speed``.
     """
 
-    def __init__(self, config: GaitConfig, gait: str = "stop") -> None:
+    def __init__(self, config: GaitConfig, n: int | None = None) -> None:
         self.config = config
-        self.gait = gait
-        self._candidate = gait
-        self._candidate_s = 0.0
+        xp = batch_namespace(n)
+        self.gait = xp.full(n, STOP)  # an index into GAITS, per robot
+        self._candidate = xp.full(n, STOP)
+        self._candidate_s = xp.full(n, 0.0)
 
-    def update(self, v_ox_mps: float, dt_s: float = 0.0) -> str:
+    def update(self, v_ox_mps, dt_s: float = 0.0):
         """Feed one V_ox sample (m/s) taken dt_s after the previous one; return the gait."""
+        xp = namespace(v_ox_mps)
         wanted = self._banded(v_ox_mps)
-        if wanted == self.gait:
-            self._candidate, self._candidate_s = wanted, 0.0
-            return self.gait
-        if wanted != self._candidate:
-            self._candidate, self._candidate_s = wanted, 0.0
-        self._candidate_s += dt_s
-        if self._candidate_s + 1e-12 >= self.config.gait_dwell_s:
-            self.gait = wanted
-            self._candidate_s = 0.0
+        same = wanted == self.gait
+        fresh = same | (wanted != self._candidate)  # a new candidate (or none) starts its dwell afresh
+        self._candidate = xp.where(fresh, wanted, self._candidate)
+        dwell = xp.where(fresh, 0.0, self._candidate_s) + xp.where(same, 0.0, dt_s)
+        taken = xp.logical_not(same) & (dwell + 1e-12 >= self.config.gait_dwell_s)
+        self.gait = xp.where(taken, wanted, self.gait)
+        self._candidate_s = xp.where(taken, 0.0, dwell)
         return self.gait
 
-    def _banded(self, v_ox_mps: float) -> str:
+    def _banded(self, v_ox_mps):
         c = self.config
-        v = abs(v_ox_mps)  # the limbs step the same way when reversing
+        xp = namespace(v_ox_mps)
+        v = xp.abs(v_ox_mps)  # the limbs step the same way when reversing
         h_stop = min(c.hysteresis_mps, 0.5 * c.eps_v_mps)
         h_run = c.hysteresis_mps
-        g = self.gait
-        if g == "stop" and v >= c.eps_v_mps + h_stop:
-            g = "trot"
-        if g == "trot" and v > c.v_th_mps + h_run:
-            g = "gallop"
-        if g == "gallop" and v < c.v_th_mps - h_run:
-            g = "trot"
-        if g == "trot" and v < c.eps_v_mps - h_stop:
-            g = "stop"
         if h_stop == 0.0 and h_run == 0.0:
-            g = gait_for_speed(v, c.eps_v_mps, c.v_th_mps)
-        return g
+            return gait_for_speed(v, c.eps_v_mps, c.v_th_mps)
+        g = self.gait
+        g = xp.where((g == STOP) & (v >= c.eps_v_mps + h_stop), TROT, g)
+        g = xp.where((g == TROT) & (v > c.v_th_mps + h_run), GALLOP, g)
+        g = xp.where((g == GALLOP) & (v < c.v_th_mps - h_run), TROT, g)
+        return xp.where((g == TROT) & (v < c.eps_v_mps - h_stop), STOP, g)
 
 
-def desired_phases(theta_cpg_rad: float, gait: str) -> dict:
-    """theta_jd = theta_CPG + Delta theta_j. Paper Eq. (theta_d) with Table II."""
-    return {j: theta_cpg_rad + PHASE_OFFSETS_RAD[gait][j] for j in LIMBS}
+def desired_phases(theta_cpg_rad, gait) -> dict:
+    """theta_jd = theta_CPG + Delta theta_j, by limb. Paper Eq. (theta_d) with Table II."""
+    xp = namespace(gait)
+    return {j: theta_cpg_rad + xp.take(_OFFSETS_BY_GAIT[j], gait) for j in LIMBS}
 
 
-def lag_step(theta_rad: float, theta_d_rad: float, k_theta_per_s: float, dt_s: float) -> float:
+def lag_step(theta_rad, theta_d_rad, k_theta_per_s: float, dt_s: float):
     """One exact step of theta_dot = K_theta (theta - theta_d), theta_d held over dt.
 
     Paper, first-order lag after Eq. (theta_d); K_theta < 0.
@@ -105,23 +105,25 @@ class Cpg:
     the limbs by that lag; this is the paper's behaviour, kept as the default.
     """
 
-    def __init__(self, config: GaitConfig) -> None:
+    def __init__(self, config: GaitConfig, n: int | None = None) -> None:
         self.config = config
-        self.selector = GaitSelector(config)
-        self.theta_cpg_rad = 0.0
-        self.theta_rad = {j: 0.0 for j in LIMBS}
-        self.theta_d_rad = {j: 0.0 for j in LIMBS}
-        self.phase_rate_rps = {j: 0.0 for j in LIMBS}
+        self.selector = GaitSelector(config, n)
+        xp = batch_namespace(n)
+        self.theta_cpg_rad = xp.full(n, 0.0)
+        self.theta_rad = {j: xp.full(n, 0.0) for j in LIMBS}
+        self.theta_d_rad = {j: xp.full(n, 0.0) for j in LIMBS}
+        self.phase_rate_rps = {j: xp.full(n, 0.0) for j in LIMBS}
         self._decay_dt, self._decay = None, 1.0
 
     @property
-    def gait(self) -> str:
+    def gait(self):
+        """The gait, an index into GAITS (per robot)."""
         return self.selector.gait
 
-    def step(self, v_ox_mps: float, dt_s: float) -> None:
+    def step(self, v_ox_mps, dt_s: float) -> None:
         c = self.config
         gait = self.selector.update(v_ox_mps, dt_s)
-        self.theta_cpg_rad += cpg_phase_rate(abs(v_ox_mps), c.pi_over_w_traj_per_m) * dt_s
+        self.theta_cpg_rad = self.theta_cpg_rad + cpg_phase_rate(namespace(v_ox_mps).abs(v_ox_mps), c.pi_over_w_traj_per_m) * dt_s
         self.theta_d_rad = desired_phases(self.theta_cpg_rad, gait)
         if dt_s != self._decay_dt:  # exp(K_theta dt) of lag_step, cached per dt
             self._decay_dt, self._decay = dt_s, math.exp(c.k_theta_per_s * dt_s)

@@ -7,77 +7,49 @@ method", IEEE T-RO 2011 [Sugihara2011], as the paper cites (ref. sugihara_IK):
 
 The damping E grows with the error, so an unreachable target converges to the
 nearest reachable pose instead of diverging; joint limits are enforced by
-projection after each step.
+projection after each step. Joint angles are floats (one robot) or arrays over N robots
+(control/arrays.py); a pose is a list of them, root to foot.
 """
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
 
+from control.arrays import namespace
 from control.config import PlanarChain
 
 
 def _points(chain: PlanarChain, q_rad) -> tuple[list, float]:
-    """Joint positions (x, z) from the root, the tip last, and the tip's pitch.
-
-    Pure floats: these chains have 2 or 3 joints and run 800 times a second,
-    where numpy's per-call overhead would dominate.
-    """
+    """Joint positions (x, z) from the root, the tip last, and the tip's pitch."""
+    xp = namespace(q_rad[0])
     x = z = angle = 0.0
     pts = [(0.0, 0.0)]
     for qi, (lx, lz) in zip(q_rad, chain.links_m):
-        angle += qi
-        c, s = math.cos(angle), math.sin(angle)
+        angle = angle + qi
+        c, s = xp.cos(angle), xp.sin(angle)
         # Rotation about +y (MuJoCo hinge convention): (x, z) -> (c x + s z, -s x + c z)
-        x += c * lx + s * lz
-        z += -s * lx + c * lz
+        x = x + (c * lx + s * lz)
+        z = z + (-s * lx + c * lz)
         pts.append((x, z))
     return pts, angle
 
 
 def forward_kinematics(chain: PlanarChain, q_rad) -> tuple[np.ndarray, float]:
     """P_a position (x, z) and the last link's pitch (sum of joint angles)."""
-    pts, angle = _points(chain, q_rad)
+    pts, angle = _points(chain, list(q_rad))
     return np.array(pts[-1]), angle
 
 
-def _jacobian_rows(pts: list) -> list:
-    """Rows d(x, z, pitch)/dq: d/dq_i of R_y(q) r is (r_z, -r_x) for r = tip - joint_i."""
+def jacobian(chain: PlanarChain, q_rad) -> np.ndarray:
+    """3 x n Jacobian of (x, z, pitch) with respect to q: d/dq_i of R_y(q) r is (r_z, -r_x) for r = tip - joint_i."""
+    pts, _ = _points(chain, list(q_rad))
     tx, tz = pts[-1]
     n = len(pts) - 1
-    return [[tz - pts[i][1] for i in range(n)], [-(tx - pts[i][0]) for i in range(n)], [1.0] * n]
-
-
-def jacobian(chain: PlanarChain, q_rad) -> np.ndarray:
-    """3 x n Jacobian of (x, z, pitch) with respect to q."""
-    return np.array(_jacobian_rows(_points(chain, q_rad)[0]))
-
-
-def _solve_spd(a: list, b: list) -> list:
-    """Solve a small symmetric positive-definite system by Gaussian elimination."""
-    n = len(b)
-    a = [row[:] for row in a]
-    b = b[:]
-    for k in range(n):
-        piv = a[k][k]
-        for i in range(k + 1, n):
-            f = a[i][k] / piv
-            for j in range(k, n):
-                a[i][j] -= f * a[k][j]
-            b[i] -= f * b[k]
-    x = [0.0] * n
-    for i in range(n - 1, -1, -1):
-        acc = b[i]
-        for j in range(i + 1, n):
-            acc -= a[i][j] * x[j]
-        x[i] = acc / a[i][i]
-    return x
+    return np.array([[tz - pts[i][1] for i in range(n)], [-(tx - pts[i][0]) for i in range(n)], [1.0] * n])
 
 
 class LevenbergMarquardtIK:
-    """Resolved-rate IK for one limb: position (2 joints) or position + sole pitch (3).
+    """Resolved-rate IK for one limb: position (2 joints) or position + sole pitch (3 joints).
 
     Args:
         chain: the limb.
@@ -87,6 +59,8 @@ class LevenbergMarquardtIK:
     """
 
     def __init__(self, chain: PlanarChain, track_pitch: bool, w_e=(1.0, 1.0, 0.05), wbar_n: float = 1e-4):
+        if len(chain.links_m) != (3 if track_pitch else 2):
+            raise ValueError(f"the step is written out for 3 joints tracking pitch or 2 without, got {len(chain.links_m)}")
         self.chain = chain
         self.track_pitch = track_pitch
         self.rows = 3 if track_pitch else 2
@@ -98,34 +72,17 @@ class LevenbergMarquardtIK:
         self._lo = list(chain.lower_rad)
         self._hi = list(chain.upper_rad)
 
-    def _error(self, pts: list, angle: float, target_xz_m, target_pitch_rad: float) -> list:
+    def error(self, q_rad, target_xz_m, target_pitch_rad: float = 0.0) -> np.ndarray:
+        pts, angle = _points(self.chain, list(q_rad))
         e = [target_xz_m[0] - pts[-1][0], target_xz_m[1] - pts[-1][1]]
         if self.track_pitch:
             e.append(target_pitch_rad - angle)
-        return e
+        return np.array(e)
 
-    def error(self, q_rad, target_xz_m, target_pitch_rad: float = 0.0) -> np.ndarray:
-        pts, angle = _points(self.chain, q_rad)
-        return np.array(self._error(pts, angle, target_xz_m, target_pitch_rad))
-
-    def _step(self, q: list, target_xz_m, target_pitch_rad: float) -> list:
-        pts, angle = _points(self.chain, q)
-        e = self._error(pts, angle, target_xz_m, target_pitch_rad)
-        jac = _jacobian_rows(pts)
-        w = self._w
-        rows, n = self.rows, len(q)
-        energy = 0.5 * (w[0] * e[0] * e[0] + w[1] * e[1] * e[1] + (w[2] * e[2] * e[2] if rows == 3 else 0.0))
-        damping = energy + self.wbar_n  # W_N = E I + wbar_n I, E = 1/2 e^T W_E e
-        jx, jz, jp = jac
-        wp = w[2] if rows == 3 else 0.0
-        ep = e[2] if rows == 3 else 0.0
-        lhs = [[w[0] * jx[i] * jx[j] + w[1] * jz[i] * jz[j] + wp * jp[i] * jp[j] + (damping if i == j else 0.0)
-                for j in range(n)] for i in range(n)]
-        rhs = [w[0] * jx[i] * e[0] + w[1] * jz[i] * e[1] + wp * jp[i] * ep for i in range(n)]
-        return _solve_spd(lhs, rhs)
-
-    def _step_unrolled(self, q: list, target_xz_m, target_pitch_rad: float) -> list:
-        """`_step` written out for the 2- and 3-joint limbs (same maths, ~4x fewer Python operations)."""
+    def _step(self, q: list, target_xz_m, target_pitch_rad) -> list:
+        """dq of Sugihara's step, written out for the 2- and 3-joint limbs (numpy's call cost would
+        dominate a 2x2 or 3x3 system); the 3x3 system by Cramer's rule."""
+        xp = namespace(q[0])
         links = self.chain.links_m
         w0, w1 = self._w[0], self._w[1]
         a = x = z = 0.0
@@ -133,17 +90,17 @@ class LevenbergMarquardtIK:
         for qi, (lx, lz) in zip(q, links):
             jx.append(x)
             jz.append(z)
-            a += qi
-            c, s = math.cos(a), math.sin(a)
-            x += c * lx + s * lz
-            z += -s * lx + c * lz
+            a = a + qi
+            c, s = xp.cos(a), xp.sin(a)
+            x = x + (c * lx + s * lz)
+            z = z + (-s * lx + c * lz)
         ex, ez = target_xz_m[0] - x, target_xz_m[1] - z
         rx = [z - v for v in jz]  # d x / d q_i
         rz = [v - x for v in jx]  # d z / d q_i
         if self.track_pitch:
             w2 = self._w[2]
             ep = target_pitch_rad - a
-            d = 0.5 * (w0 * ex * ex + w1 * ez * ez + w2 * ep * ep) + self.wbar_n
+            d = 0.5 * (w0 * ex * ex + w1 * ez * ez + w2 * ep * ep) + self.wbar_n  # W_N = E I + wbar_n I
             x0, x1, x2 = rx
             z0, z1, z2 = rz
             a00 = w0 * x0 * x0 + w1 * z0 * z0 + w2 + d
@@ -155,7 +112,6 @@ class LevenbergMarquardtIK:
             b0 = w0 * x0 * ex + w1 * z0 * ez + w2 * ep
             b1 = w0 * x1 * ex + w1 * z1 * ez + w2 * ep
             b2 = w0 * x2 * ex + w1 * z2 * ez + w2 * ep
-            # Cramer's rule on the symmetric positive-definite 3x3 system.
             c00 = a11 * a22 - a12 * a12
             c01 = a02 * a12 - a01 * a22
             c02 = a01 * a12 - a02 * a11
@@ -180,19 +136,20 @@ class LevenbergMarquardtIK:
 
     def solve(self, q0_rad, target_xz_m, target_pitch_rad: float = 0.0, iterations: int = 3) -> np.ndarray:
         """Warm-started iterations, each projected onto the joint limits; never NaN."""
-        return np.array(self.solve_list(q0_rad, target_xz_m, target_pitch_rad, iterations))
+        return np.array(self.solve_list([float(v) for v in q0_rad], target_xz_m, target_pitch_rad, iterations))
 
-    def solve_list(self, q0_rad, target_xz_m, target_pitch_rad: float = 0.0, iterations: int = 3) -> list:
-        """`solve` on and to plain lists (the controller's limb loop)."""
+    def solve_list(self, q0_rad: list, target_xz_m, target_pitch_rad=0.0, iterations: int = 3) -> list:
+        """`solve` on and to a list of joint values (floats, or arrays over a batch). A non-finite
+        target leaves the pose as it was; a non-finite step ends that pose's iterations."""
+        xp = namespace(q0_rad[0])
         lo, hi = self._lo, self._hi
-        q = [min(max(float(v), a), b) for v, a, b in zip(q0_rad, lo, hi)]
-        if not (math.isfinite(target_xz_m[0]) and math.isfinite(target_xz_m[1]) and math.isfinite(target_pitch_rad)):
-            return q
-        step = self._step_unrolled if len(q) in (2, 3) and (len(q) == 3) == self.track_pitch else self._step
+        q = [xp.clip(v, a, b) for v, a, b in zip(q0_rad, lo, hi)]
+        live = xp.isfinite(target_xz_m[0]) & xp.isfinite(target_xz_m[1]) & xp.isfinite(target_pitch_rad)
         for _ in range(iterations):
-            dq = step(q, target_xz_m, target_pitch_rad)
-            if not all(math.isfinite(v) for v in dq):
+            if not xp.any(live):
                 break
-            q = [min(max(v + dv, a), b) for v, dv, a, b in zip(q, dq, lo, hi)]
+            dq = self._step(q, target_xz_m, target_pitch_rad)
+            for v in dq:
+                live = live & xp.isfinite(v)
+            q = [xp.where(live, xp.clip(v + dv, a, b), v) for v, dv, a, b in zip(q, dq, lo, hi)]
         return q
-

@@ -10,6 +10,7 @@ gives pi/w_traj but not the stance fraction).
 Swing brings it forward on a sine-wave arc; interpolation points warp the
 swing's time (hind: peak early, the higher initial elevation of heel-first
 walkers) and shape the forelimb's sole pitch theta_yd for a toe-first contact.
+Phases are floats or arrays over N robots (control/arrays.py).
 """
 
 from __future__ import annotations
@@ -17,6 +18,7 @@ from __future__ import annotations
 import math
 import typing
 
+from control.arrays import namespace
 from control.config import TrajectoryConfig
 
 TWO_PI = 2.0 * math.pi
@@ -31,7 +33,7 @@ class ToeTarget(typing.NamedTuple):
     stance: bool
 
 
-def cycle_fraction(theta_rad: float) -> float:
+def cycle_fraction(theta_rad):
     """Phase to the fraction of the cycle in [0, 1)."""
     return (theta_rad % TWO_PI) / TWO_PI
 
@@ -46,32 +48,21 @@ def stance_fraction(stroke_m: float, pi_over_w_traj_per_m: float) -> float:
     return stroke_m * pi_over_w_traj_per_m / TWO_PI
 
 
-def in_stance(theta_rad: float, duty_factor: float) -> bool:
+def in_stance(theta_rad, duty_factor: float):
     return cycle_fraction(theta_rad) < duty_factor
 
 
-def _interp(x: float, xs: tuple, ys: tuple) -> float:
-    """np.interp for one scalar (numpy's call overhead is 20x the work for five points)."""
-    if x <= xs[0]:
-        return ys[0]
-    for i in range(1, len(xs)):
-        if x <= xs[i]:
-            x0, x1 = xs[i - 1], xs[i]
-            return ys[i - 1] + (ys[i] - ys[i - 1]) * (x - x0) / (x1 - x0)
-    return ys[-1]
-
-
-def _hind_time_warp(sigma: float, peak_fraction: float) -> float:
+def _hind_time_warp(sigma, peak_fraction: float):
     """Interpolation points (0,0), (peak_fraction, 0.5), (1,1): piecewise-linear warp."""
-    return _interp(sigma, (0.0, peak_fraction, 1.0), (0.0, 0.5, 1.0))
+    return namespace(sigma).interp(sigma, (0.0, peak_fraction, 1.0), (0.0, 0.5, 1.0))
 
 
 # Forelimb sole-pitch interpolation points over the swing (fraction, pitch / touchdown pitch).
 _FORE_PITCH_SIGMA = (0.0, 0.15, 0.6, 0.85, 1.0)
 
 
-def toe_target(theta_rad: float, depth_m: float, fore: bool, config: TrajectoryConfig, duty_factor: float) -> ToeTarget:
-    """Desired P_a for a limb at phase theta.
+def toe_target(theta_rad, depth_m, fore: bool, config: TrajectoryConfig, duty_factor: float) -> ToeTarget:
+    """Desired P_a for a limb at phase theta (of one robot, or of each robot in a batch).
 
     Args:
         theta_rad: the limb's phase theta_j.
@@ -80,23 +71,26 @@ def toe_target(theta_rad: float, depth_m: float, fore: bool, config: TrajectoryC
         duty_factor: the limb's stance fraction (stance_fraction).
     """
     c = config
+    xp = namespace(theta_rad)
     w = c.w_traj_fore_m if fore else c.w_traj_hind_m
     xc = c.x_center_fore_m if fore else c.x_center_hind_m
     s = cycle_fraction(theta_rad)
     beta = duty_factor
-    if s < beta:
-        sigma = s / beta
-        x = xc + w / 2.0 - w * sigma
-        pitch = c.sole_pitch_touchdown_rad * max(0.0, 1.0 - sigma / 0.15) if fore else 0.0
-        return ToeTarget(x, -depth_m, pitch, True)
-    sigma = (s - beta) / (1.0 - beta)
+    stance = s < beta
+    # Stance: P_a sweeps back over the stroke at the clearance depth; the fore sole lands toe-down.
+    sigma = s / beta
+    x_stance = xc + w / 2.0 - w * sigma
+    pitch_stance = c.sole_pitch_touchdown_rad * xp.maximum(0.0, 1.0 - sigma / 0.15) if fore else 0.0 * sigma
+    if not xp.any(xp.logical_not(stance)):  # every robot in stance: the swing is not needed
+        return ToeTarget(x_stance, -depth_m + 0.0 * sigma, pitch_stance, stance)
+    sigma = xp.maximum(0.0, (s - beta) / (1.0 - beta))
     # Forward travel: a cycloid (zero velocity at both ends) plus a cubic whose end slopes give the
     # toe swing_end_speed_fraction of its stance velocity at lift-off and touch-down, so that the
     # limb's momentum does not jump there (ours; the price is a short overshoot past the stroke).
     m = -c.swing_end_speed_fraction * (1.0 - beta) / beta
-    x = xc - w / 2.0 + w * (sigma - math.sin(TWO_PI * sigma) / TWO_PI + m * sigma * (1.0 - sigma) * (1.0 - 2.0 * sigma))
+    x = xc - w / 2.0 + w * (sigma - xp.sin(TWO_PI * sigma) / TWO_PI + m * sigma * (1.0 - sigma) * (1.0 - 2.0 * sigma))
     if fore:
-        height = c.swing_height_fore_m * math.sin(math.pi * sigma)
+        height = c.swing_height_fore_m * xp.sin(math.pi * sigma)
         pitch_points = (
             0.0,
             c.sole_pitch_liftoff_rad,
@@ -104,8 +98,9 @@ def toe_target(theta_rad: float, depth_m: float, fore: bool, config: TrajectoryC
             c.sole_pitch_touchdown_rad,
             c.sole_pitch_touchdown_rad,
         )
-        pitch = _interp(sigma, _FORE_PITCH_SIGMA, pitch_points)
+        pitch = xp.interp(sigma, _FORE_PITCH_SIGMA, pitch_points)
     else:
-        height = c.swing_height_hind_m * math.sin(math.pi * _hind_time_warp(sigma, c.hind_swing_peak_fraction))
-        pitch = 0.0
-    return ToeTarget(x, -depth_m + height, pitch, False)
+        height = c.swing_height_hind_m * xp.sin(math.pi * _hind_time_warp(sigma, c.hind_swing_peak_fraction))
+        pitch = 0.0 * sigma
+    return ToeTarget(xp.where(stance, x_stance, x), xp.where(stance, -depth_m, -depth_m + height),
+                     xp.where(stance, pitch_stance, pitch), stance)

@@ -10,7 +10,7 @@ import pytest
 from control import fore_aft, neck
 from control.config import FORELIMBS, LIMBS, GaitConfig, TrajectoryConfig
 from control.trajectory import stance_fraction
-from control.cpg import PHASE_OFFSETS_RAD, Cpg, GaitSelector, cpg_phase_rate, desired_phases, gait_for_speed, lag_step
+from control.cpg import GALLOP, GAITS, PHASE_OFFSETS_RAD, STOP, TROT, Cpg, GaitSelector, cpg_phase_rate, desired_phases, gait_for_speed, lag_step
 
 pytestmark = pytest.mark.sim  # simulation only: `make test` runs these files in parallel (Makefile)
 
@@ -38,9 +38,10 @@ def test_table_ii_offsets_and_thresholds():
     assert PHASE_OFFSETS_RAD["trot"] == {"LF": 0.0, "RF": math.pi, "LH": math.pi, "RH": 0.0}
     assert PHASE_OFFSETS_RAD["gallop"] == {"LF": math.pi, "RF": math.pi, "LH": 0.0, "RH": 0.0}
     assert set(PHASE_OFFSETS_RAD["stop"].values()) == {0.0}
-    assert gait_for_speed(0.049) == "stop" and gait_for_speed(0.05) == "trot"
-    assert gait_for_speed(1.5) == "trot" and gait_for_speed(1.5001) == "gallop"
-    assert desired_phases(1.0, "trot")["RF"] == pytest.approx(1.0 + math.pi)
+    assert GAITS[STOP] == "stop" and GAITS[TROT] == "trot" and GAITS[GALLOP] == "gallop"
+    assert gait_for_speed(0.049) == STOP and gait_for_speed(0.05) == TROT
+    assert gait_for_speed(1.5) == TROT and gait_for_speed(1.5001) == GALLOP
+    assert desired_phases(1.0, TROT)["RF"] == pytest.approx(1.0 + math.pi)
 
 
 def test_gait_selector_without_hysteresis_is_table_ii():
@@ -73,7 +74,7 @@ def _run(cpg, v, seconds):
 def test_trot_phases_show_diagonal_pairs_half_a_cycle_apart(v_ox):
     cpg = Cpg(GaitConfig())
     _run(cpg, v_ox, 40.0)
-    assert cpg.gait == "trot"
+    assert cpg.gait == TROT
     th = cpg.theta_rad
     assert _wrap(th["LF"] - th["RH"]) == pytest.approx(0.0, abs=1e-3)
     assert _wrap(th["RF"] - th["LH"]) == pytest.approx(0.0, abs=1e-3)
@@ -84,7 +85,7 @@ def test_trot_phases_show_diagonal_pairs_half_a_cycle_apart(v_ox):
 def test_gallop_phases_pair_fore_and_hind_half_a_cycle_apart(v_ox):
     cpg = Cpg(GaitConfig())
     _run(cpg, v_ox, 40.0)
-    assert cpg.gait == "gallop"
+    assert cpg.gait == GALLOP
     th = cpg.theta_rad
     assert _wrap(th["LF"] - th["RF"]) == pytest.approx(0.0, abs=1e-3)
     assert _wrap(th["LH"] - th["RH"]) == pytest.approx(0.0, abs=1e-3)
@@ -126,7 +127,7 @@ def test_limbs_keep_stepping_after_a_stop_then_converge():
     assert cpg.phase_rate_rps["LF"] > 1.0  # still stepping one second after the stop
     _run(cpg, 0.0, 30.0)
     assert abs(cpg.phase_rate_rps["LF"]) < 1e-3
-    assert cpg.gait == "stop"
+    assert cpg.gait == STOP
 
 
 def test_lag_step_is_the_exact_first_order_lag():

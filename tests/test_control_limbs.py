@@ -114,16 +114,21 @@ def test_jacobian_matches_finite_differences():
         assert jac[2, i] == pytest.approx((a1 - a0) / (2 * eps))
 
 
-def test_lm_step_is_sugiharas_formula():
-    ik = LevenbergMarquardtIK(GEOMETRY.forelimb, track_pitch=True)
-    q = np.array([0.4, -0.8, 0.3])
-    target, pitch = (0.1, -0.7), 0.1
-    e = ik.error(q, target, pitch)
-    jac = jacobian(GEOMETRY.forelimb, q)
-    w_e = ik.w_e
-    energy = 0.5 * e @ w_e @ e
-    expected = np.linalg.solve(jac.T @ w_e @ jac + (energy + ik.wbar_n) * np.eye(3), jac.T @ w_e @ e)
-    assert ik.step(q, target, pitch) == pytest.approx(expected)
+@pytest.mark.parametrize("fore", [True, False])
+def test_lm_step_is_sugiharas_formula(fore):
+    chain = GEOMETRY.forelimb if fore else GEOMETRY.hindlimb
+    ik = LevenbergMarquardtIK(chain, track_pitch=fore)
+    rng = np.random.default_rng(5)
+    for _ in range(50):
+        q = rng.uniform(ik.lower, ik.upper)
+        target, pitch = (rng.uniform(-0.5, 0.5), rng.uniform(-1.0, -0.3)), rng.uniform(-0.4, 0.4)
+        e = ik.error(q, target, pitch)
+        jac = jacobian(chain, q)[: ik.rows]
+        w_e = ik.w_e
+        energy = 0.5 * e @ w_e @ e
+        n = len(q)
+        expected = np.linalg.solve(jac.T @ w_e @ jac + (energy + ik.wbar_n) * np.eye(n), jac.T @ w_e @ e)
+        assert ik.step(q, target, pitch) == pytest.approx(expected, rel=1e-9, abs=1e-12)
 
 
 @pytest.mark.parametrize("limb", ["LF", "LH"])
@@ -158,16 +163,3 @@ def test_ik_outside_the_workspace_stays_finite_within_limits_and_nearest(fore):
     q = ik.solve(0.5 * (ik.lower + ik.upper), (0.0, -3.0), 0.0, iterations=200)
     p, _ = forward_kinematics(chain, q)
     assert np.hypot(*p) == pytest.approx(reach, rel=0.02)  # stretched toward it: the nearest pose
-
-
-
-@pytest.mark.parametrize("fore", [True, False])
-def test_unrolled_lm_step_equals_the_general_one(fore):
-    chain = GEOMETRY.forelimb if fore else GEOMETRY.hindlimb
-    ik = LevenbergMarquardtIK(chain, track_pitch=fore)
-    rng = np.random.default_rng(5)
-    for _ in range(50):
-        q = list(rng.uniform(ik.lower, ik.upper))
-        target = (rng.uniform(-0.5, 0.5), rng.uniform(-1.0, -0.3))
-        pitch = rng.uniform(-0.4, 0.4)
-        assert ik._step_unrolled(q, target, pitch) == pytest.approx(ik._step(q, target, pitch), rel=1e-9, abs=1e-12)

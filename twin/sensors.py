@@ -16,11 +16,12 @@ import math
 import mujoco
 import numpy as np
 
-from control.controller import LIMB_JOINTS, NECK_JOINTS, Sensors
+from control.controller import Sensors
+from control.limbs import JOINTS
 from control.rotations import quat_mul
 from twin.terrain import gravity_tilt_quat
 
-LIMB_AND_NECK_JOINTS = tuple(n for joints in LIMB_JOINTS.values() for n in joints) + NECK_JOINTS
+LIMB_AND_NECK_JOINTS = JOINTS  # the limbs' joints root to foot in LIMBS order, then the neck
 
 
 @dataclasses.dataclass(frozen=True)

@@ -197,7 +197,7 @@ class Twin:
         self._tick = 0
         self.events: list = []
         self._last_mode = self.controller.mode
-        self._last_gait = self.controller.cpg.gait
+        self._last_gait = self.controller.gait
         self.backend.apply(self.controller.step(self.backend.measure(), self.remote, self.physics_dt_s))
         return self.state()
 
@@ -277,7 +277,7 @@ class Twin:
         return self.state()
 
     def _note_changes(self) -> None:
-        mode, gait = self.controller.mode, self.controller.cpg.gait
+        mode, gait = self.controller.mode, self.controller.gait
         if mode != self._last_mode:
             self.events.append({"type": "mode", "from": self._last_mode, "to": mode, "t": self.backend.time_s})
             if mode == "fallen":
