@@ -296,7 +296,7 @@ class Controller:
             delta_f, p1yd, v_byd = (float(x) for x in gov.step(v_ox, x0, request, dt_s, self.road.bound_tilt_rad))
             if c.vef_enabled:
                 self.vef.v_byd_mps = v_byd  # the VEF saturates at what the governor allows (no wind-up)
-            v_limit = min(v_limit, gov.status.speed_limit_mps)
+            v_limit = min(v_limit, gov.speed_limit_mps)
         else:  # the paper's inputs as they come
             delta_f, p1yd, v_byd = inputs.front_steer_from_grip(d.steer, c.drive), d.p1yd_request_m, v_byd_vef
         self._front_steer(delta_f, dt_s)
@@ -395,10 +395,8 @@ class Controller:
         demand = self._rear_steer_and_fore_aft(u, e, d.tau_demand_nm, dt_s)
         wanted = front_rear.lean_target(d.steer, p1yd_req, gov.p1y_limit_m, gov.d_slow_mps2, g.omega_rps, lean_max)
         limited = ("steer",) if abs(wanted - target) > 1e-4 and abs(d.steer) > 1e-3 else ()
-        gov.status = GovernorStatus(
-            roll_budget_rad=gov.roll_limit_rad,
-            steer_limit_rad=c.drive.front_steer_max_rad,
-            limiting=bool(limited), limited=limited,
+        gov.set_status(
+            True, limited, steer_limit_rad=c.drive.front_steer_max_rad, admissible=True,
             predicted_roll_rad=-math.asin(max(-1.0, min(1.0, self._p1y_target_m / g.l_eq_m))),
             predicted_yaw_rate_rps=(g.omega_rps**2 * self._p1y_target_m + gov.d_slow_mps2) / max(v_ox, 0.3),
             speed_limit_mps=self.v_limit_mps,

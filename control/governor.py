@@ -38,6 +38,10 @@ order P1yd, V_byd, delta_f. kappa = 0 is always admissible if the last step was 
 admissible prediction is admissible), which is the governor's guarantee on its model. The
 speed is governed the same way: the drive may speed up to the highest grid speed at which the
 present state and references are admissible.
+
+Over a batch (control/arrays.py): the governor keeps N robots' references in arrays with a leading
+robot axis and decides them together, each row product written out term by term so that a robot's
+bits do not depend on the batch around it; a lone robot is a batch of one behind float arguments.
 """
 
 from __future__ import annotations
@@ -54,6 +58,10 @@ from control.locomotion import running_gains
 N_OUT = 3  # roll, tan(delta_r), delta_r_dot
 # A reference is reported limited when it is this far short of its request (rad, m, m/s): below, sensor noise.
 LIMITED_TOLERANCE = (0.005, 0.001, 0.005)
+# What the status names as limited, in this order: the references P1yd, V_byd (the lean), delta_f (the
+# steer), the speed, and the kept clamp drive (the rear steer, control/controller.py).
+LIMIT_NAMES = ("p1yd", "lean", "steer", "speed", "rear_steer")
+_REFERENCE_ORDER = ((1, "p1yd"), (2, "lean"), (0, "steer"))  # (column of v, name): the order they are moved in
 
 
 def expm(a: np.ndarray) -> np.ndarray:
@@ -171,38 +179,45 @@ def predictions(omega_rps: float, speeds_mps, l_m: float, l_f_m: float, l_eq_m: 
                        (rows_dist * scale).reshape(k, -1), (rows_tight * scale).reshape(k, -1))
 
 
-def largest_step(base: np.ndarray, slope: np.ndarray, room: np.ndarray) -> float:
-    """The largest kappa in [0, 1] with |base + slope kappa| <= room on every row (base admissible)."""
-    kappa = 1.0
-    up = slope > 1e-12
-    if up.any():
-        kappa = min(kappa, float(np.min((room[up] - base[up]) / slope[up])))
-    down = slope < -1e-12
-    if down.any():
-        kappa = min(kappa, float(np.min((-room[down] - base[down]) / slope[down])))
-    return max(0.0, kappa)
+def _dot(m_t: np.ndarray, x: np.ndarray) -> np.ndarray:
+    """m (..., rows, k), stored transposed as m_t (..., k, rows), times x (..., k): (..., rows), term by
+    term over contiguous rows (no BLAS, whose kernels may sum in another order: the same bits in any batch)."""
+    out = m_t[..., 0, :] * x[..., 0, None]
+    for k in range(1, m_t.shape[-2]):
+        out = out + m_t[..., k, :] * x[..., k, None]
+    return out
 
 
-def excess(base: np.ndarray, room: np.ndarray) -> float:
+def largest_step(base: np.ndarray, slope: np.ndarray, room: np.ndarray) -> np.ndarray:
+    """The largest kappa in [0, 1] with |base + slope kappa| <= room on every row (base admissible); (..., rows) -> (...)."""
+    up, down = slope > 1e-12, slope < -1e-12
+    safe = np.where(up | down, slope, 1.0)
+    k_up = np.where(up, (room - base) / safe, np.inf).min(axis=-1)
+    k_down = np.where(down, (-room - base) / safe, np.inf).min(axis=-1)
+    return np.maximum(0.0, np.minimum(1.0, np.minimum(k_up, k_down)))
+
+
+def excess(base: np.ndarray, room: np.ndarray) -> np.ndarray:
     """How far the worst row is outside its room (<= 0: admissible), in units of its limit."""
-    return float(np.max(np.abs(base) - room))
+    return np.max(np.abs(base) - room, axis=-1)
 
 
-def violation(base: np.ndarray, room: np.ndarray) -> float:
+def violation(base: np.ndarray, room: np.ndarray) -> np.ndarray:
     """The sum of every row's excess over its room (0: admissible). Outside the set the worst row is
     often the present one (t = 0), which no reference moves; the sum still sees the rows a move
     brings back in, so a reference is not held for want of a change in the worst row."""
-    return float(np.sum(np.maximum(np.abs(base) - room, 0.0)))
+    return np.sum(np.maximum(np.abs(base) - room, 0.0), axis=-1)
 
 
 @dataclasses.dataclass
 class GovernorStatus:
-    """What the governor did this tick (published in the state as `envelope`)."""
+    """What the governor did this tick (published in the state as `envelope`): floats for a lone
+    robot (limited: the names of LIMIT_NAMES that are), arrays over a batch (limited: (N, 5) flags)."""
 
     roll_budget_rad: float = 0.0
     steer_limit_rad: float = 0.0  # |delta_f| applied toward the rider's side (the wheel's range when free)
     limiting: bool = False
-    limited: tuple = ()  # "steer", "lean", "p1yd", "speed"
+    limited: tuple = ()  # of LIMIT_NAMES
     predicted_roll_rad: float = 0.0  # the steady roll of the applied references
     predicted_yaw_rate_rps: float = 0.0
     speed_limit_mps: float = 0.0
@@ -211,7 +226,7 @@ class GovernorStatus:
 
 
 class Governor:
-    """The robust reference governor of the module docstring. One per controller.
+    """The robust reference governor of the module docstring, for one robot or a batch of n.
 
     Args:
         omega_rps, l_m, l_f_m, l_eq_m: the nominal model (RobotGeometry).
@@ -222,13 +237,15 @@ class Governor:
         v_max_mps: the locomotion law's speed limit (the grid's top).
         rear_steer_rate_max_rps: the steering law's rate limit.
         cfg: GovernorConfig.
+        n: robots in the batch; None: one robot, whose arguments and results are floats and 1-D arrays.
     """
 
     def __init__(self, omega_rps: float, l_m: float, l_f_m: float, l_eq_m: float, lambdas: tuple,
                  lean_set_d_mps2: float, outrigger_rad: float, front_steer_max_rad: float, v_max_mps: float,
-                 rear_steer_rate_max_rps: float, cfg: GovernorConfig) -> None:
+                 rear_steer_rate_max_rps: float, cfg: GovernorConfig, n: int | None = None) -> None:
         self.omega, self.l, self.l_f, self.l_eq = omega_rps, l_m, l_f_m, l_eq_m
         self.cfg = cfg
+        self.lone, self.n = n is None, 1 if n is None else n
         self.lean_set_d_mps2 = lean_set_d_mps2
         self.outrigger_rad = outrigger_rad
         self.front_steer_max_rad = front_steer_max_rad
@@ -256,6 +273,10 @@ class Governor:
         self.pair_ref = np.concatenate([self.ref[lo], self.ref], axis=1)
         self.pair_dist = np.concatenate([self.dist[lo], self.dist], axis=1)
         self.pair_room = np.concatenate([self.room[lo], self.room], axis=1)
+        # Transposed copies (speed, column, row) for the decisions' products (_dot).
+        self.free_t, self.ref_t = np.ascontiguousarray(self.free.transpose(0, 2, 1)), np.ascontiguousarray(self.ref.transpose(0, 2, 1))
+        self.pair_free_t = np.ascontiguousarray(self.pair_free.transpose(0, 2, 1))
+        self.pair_ref_t = np.ascontiguousarray(self.pair_ref.transpose(0, 2, 1))
         # The roll rows, per unit of the road's cross tilt (roll rows are the first n of each speed's).
         roll_rows = np.zeros(self.free.shape[1])
         roll_rows[:n] = 1.0 / roll_limit_rad
@@ -267,30 +288,94 @@ class Governor:
         self.ss_dist = self.dist[:, ss_rows] * units[None, :]
 
     def reset(self) -> None:
-        self.v_applied = np.zeros(3)  # [delta_f_cmd, P1yd, V_byd]
-        self.v_limit_mps: float | None = None  # the speed limit as applied (rate limited); None: not yet in locomotion
-        self._since_s = math.inf  # since the last decision: the first step decides
-        self.d_slow_mps2 = 0.0
-        self.tilt_rad = 0.0  # the road's cross tilt c (control/road.py): the outriggers touch at |phi_b - c|
-        self.status = GovernorStatus(self.roll_limit_rad, self.front_steer_max_rad, speed_limit_mps=float(self.speeds_mps[-1]))
+        n = self.n
+        self._v = np.zeros((n, 3))  # [delta_f_cmd, P1yd, V_byd] as applied
+        self._v_limit = np.full(n, np.nan)  # the speed limit as applied (rate limited); NaN: not yet in locomotion
+        self._since_s = np.full(n, np.inf)  # since the last decision: the first step decides
+        self._d_slow = np.zeros(n)
+        self._tilt = np.zeros(n)  # the road's cross tilt c (control/road.py): the outriggers touch at |phi_b - c|
+        self._limited = np.zeros((n, len(LIMIT_NAMES)), dtype=bool)
+        self._status = dict(predicted_roll_rad=np.zeros(n), predicted_yaw_rate_rps=np.zeros(n),
+                            speed_limit_mps=np.full(n, float(self.speeds_mps[-1])), admissible=np.ones(n, dtype=bool),
+                            steer_limit_rad=np.full(n, self.front_steer_max_rad))
 
-    def held_center_mps2(self) -> float:
-        """d_c: the part of the held disturbance no lean within the set explains (a slope)."""
-        d, lim = self.d_slow_mps2, self.lean_set_d_mps2
-        return d - max(-lim, min(lim, d))
+    # -- a lone robot's values (floats and 1-D arrays), a batch's (arrays over the robot axis) --------
+    def _in(self, x, trailing: int = 0) -> np.ndarray:
+        a = np.asarray(x, dtype=float)
+        return a.reshape((1,) + a.shape) if self.lone else np.broadcast_to(a, (self.n,) + a.shape[a.ndim - trailing:])
 
-    def bin_of(self, v_ox_mps: float) -> int:
+    def _out(self, a):
+        return a[0] if self.lone else a
+
+    @property
+    def v_applied(self) -> np.ndarray:
+        """[delta_f_cmd, P1yd, V_byd] as applied: (3,) for a lone robot (a view: writes go to the state), (N, 3)."""
+        return self._out(self._v)
+
+    @v_applied.setter
+    def v_applied(self, value) -> None:
+        self._v[...] = value
+
+    @property
+    def d_slow_mps2(self):
+        """The observer's held disturbance d_slow."""
+        return float(self._d_slow[0]) if self.lone else self._d_slow
+
+    @d_slow_mps2.setter
+    def d_slow_mps2(self, value) -> None:
+        self._d_slow[...] = value
+
+    @property
+    def v_limit_mps(self):
+        """The speed limit as applied (rate limited); None (NaN in a batch) before locomotion."""
+        if self.lone:
+            v = float(self._v_limit[0])
+            return None if math.isnan(v) else v
+        return self._v_limit
+
+    @property
+    def speed_limit_mps(self):
+        """The speed the drive may reach (the status' field, without building the status)."""
+        v = self._status["speed_limit_mps"]
+        return float(v[0]) if self.lone else v
+
+    @property
+    def status(self) -> GovernorStatus:
+        s, lim = self._status, self._limited
+        if not self.lone:
+            return GovernorStatus(self.roll_limit_rad, s["steer_limit_rad"], lim.any(axis=1), lim.copy(), s["predicted_roll_rad"],
+                                  s["predicted_yaw_rate_rps"], s["speed_limit_mps"], s["admissible"], self._tilt.copy())
+        names = tuple(name for name, f in zip(LIMIT_NAMES, lim[0]) if f)
+        return GovernorStatus(self.roll_limit_rad, float(s["steer_limit_rad"][0]), bool(names), names,
+                              float(s["predicted_roll_rad"][0]), float(s["predicted_yaw_rate_rps"][0]),
+                              float(s["speed_limit_mps"][0]), bool(s["admissible"][0]), float(self._tilt[0]))
+
+    def set_status(self, which, limited=(), **fields) -> None:
+        """Write this tick's status for the robots in `which` (a law that governs itself: control/front_rear.py)."""
+        w = self._in(which).astype(bool)
+        for k, name in enumerate(LIMIT_NAMES):
+            self._limited[:, k] = np.where(w, name in limited, self._limited[:, k])
+        for key, value in fields.items():
+            self._status[key] = np.where(w, self._in(value), self._status[key])
+
+    def held_center_mps2(self) -> np.ndarray:
+        """d_c: the part of the held disturbance no lean within the set explains (a slope), per robot."""
+        d, lim = self._d_slow, self.lean_set_d_mps2
+        return d - np.minimum(np.maximum(d, -lim), lim)
+
+    def bin_of(self, v_ox_mps):
         """The grid speed at or just above V_ox; the predictions use it and the one below."""
-        i = int(math.ceil((v_ox_mps - self.cfg.v_min_mps) / self.cfg.v_step_mps - 1e-9))
-        return max(0, min(len(self.speeds_mps) - 1, i))
+        i = np.ceil((np.asarray(v_ox_mps, dtype=float) - self.cfg.v_min_mps) / self.cfg.v_step_mps - 1e-9).astype(int)
+        i = np.minimum(np.maximum(i, 0), len(self.speeds_mps) - 1)
+        return int(i) if i.ndim == 0 else i
 
     # -- one tick ---------------------------------------------------------------------------
-    def observe(self, d_hat_mps2: float, dt_s: float) -> None:
+    def observe(self, d_hat_mps2, dt_s: float, which=True) -> None:
         """The observer's disturbance estimate (Eq. (V_by_DOB)), low-passed: the held part d_slow."""
-        self.d_slow_mps2 += (d_hat_mps2 - self.d_slow_mps2) * min(1.0, dt_s / self.cfg.disturbance_filter_s)
+        new = self._d_slow + (d_hat_mps2 - self._d_slow) * min(1.0, dt_s / self.cfg.disturbance_filter_s)
+        self._d_slow = new if which is True else np.where(self._in(which).astype(bool), new, self._d_slow)
 
-    def step(self, v_ox_mps: float, x0: np.ndarray, request: np.ndarray, dt_s: float,
-             road_tilt_rad: float = 0.0) -> np.ndarray:
+    def step(self, v_ox_mps, x0, request, dt_s: float, road_tilt_rad=0.0, which=True) -> np.ndarray:
         """The references [delta_f_cmd, P1yd, V_byd] for this tick, and the speed limit in status.
 
         The governor decides every GovernorConfig.period_s; between, the references are held
@@ -301,152 +386,165 @@ class Governor:
             request: [delta_f the rider (or remote) asks for, P1yd asked for, V_byd of the VEF].
             road_tilt_rad: the road's cross tilt c (control/road.py): the roll is bounded as |phi_b - c|,
                 the outriggers' clearance from the road, not from gravity's vertical.
+            which: the robots in locomotion (a batch's others keep their state).
+        Each a float or 1-D array for a lone robot, with a leading robot axis for a batch.
         """
-        self.tilt_rad = self.status.road_tilt_rad = road_tilt_rad  # used from the next decision on
-        self._since_s += dt_s
-        if self._since_s + 1e-9 >= self.cfg.period_s:
-            elapsed, self._since_s = min(self._since_s, self.cfg.period_s), 0.0
-            self._decide(v_ox_mps, x0, request, elapsed)
-        return self.v_applied
+        if which is True:  # every robot (a lone robot's case): no masks to apply
+            self._tilt[:] = road_tilt_rad  # used from the next decision on
+            self._since_s += dt_s
+            due = self._since_s + 1e-9 >= self.cfg.period_s
+        else:
+            w = self._in(which).astype(bool)
+            self._tilt = np.where(w, self._in(road_tilt_rad), self._tilt)
+            self._since_s = np.where(w, self._since_s + dt_s, self._since_s)
+            due = w & (self._since_s + 1e-9 >= self.cfg.period_s)
+        if due.any():
+            r = np.flatnonzero(due)
+            elapsed = np.minimum(self._since_s[r], self.cfg.period_s)
+            self._since_s[r] = 0.0
+            self._decide(r, self._in(v_ox_mps)[r], self._in(x0, 1)[r], self._in(request, 1)[r], elapsed)
+        return self._out(self._v).copy()
 
-    def _decide(self, v_ox_mps: float, x0: np.ndarray, request: np.ndarray, dt_s: float) -> None:
-        """One decision of the governor (step), dt_s after the last."""
-        dc = self.held_center_mps2()
-        i = self.bin_of(v_ox_mps)
-        ref, room = self.pair_ref[i], self.pair_room[i]
-        v = self.v_applied.copy()
-        wanted = np.asarray(request, dtype=float)
+    def _decide(self, r: np.ndarray, v_ox: np.ndarray, x0: np.ndarray, wanted: np.ndarray, dt_s: np.ndarray) -> None:
+        """One decision for the robots r (indices), dt_s after each one's last. Arrays over r."""
+        dc = self.held_center_mps2()[r]
+        tilt = self._tilt[r]
+        i = self.bin_of(v_ox)
+        i = np.atleast_1d(i)
+        ref, room = self.pair_ref_t[i], self.pair_room[i]  # (R, 3, rows), (R, rows)
+        v = self._v[r].copy()
         # The servo's rate limits the steer request before the governor (the model's servo is faster).
         step_f = self.cfg.front_steer_rate_rps * dt_s
         target = wanted.copy()
-        target[0] = v[0] + max(-step_f, min(step_f, wanted[0] - v[0]))
-        base = self._pair_rows(i, x0, v, dc)
+        target[:, 0] = v[:, 0] + np.minimum(np.maximum(wanted[:, 0] - v[:, 0], -step_f), step_f)
+        base = self._pair_rows(i, x0, v, dc, tilt)
         admissible = excess(base, room) <= 0.0
-        limited = []
-        for j, name in ((1, "p1yd"), (2, "lean"), (0, "steer")):
-            move = target[j] - v[j]
-            if move != 0.0:
-                col = ref[:, j]
-                if admissible:
-                    kappa = largest_step(base, col * move, room)
-                    new = v[j] + kappa * move
-                else:  # outside the set (the model's mismatch): the least-violating move
-                    new = self._least_excess(base, col, room, v[j], target[j])
-                base = base + col * (new - v[j])
-                v[j] = new
-            if abs(v[j] - wanted[j]) > LIMITED_TOLERANCE[j] and (abs(wanted[j]) > abs(v[j]) or v[j] * wanted[j] < 0.0):
-                limited.append(name)
-        self.v_applied = v
-        v_limit = self._speed_limit(i, v_ox_mps, x0, v, dc, admissible)
-        if "steer" in limited:  # the steer before the speed: slow down to where the asked steer fits
-            v_limit = min(v_limit, self._speed_for_steer(x0, v, wanted[0], dc))
-        if self.v_limit_mps is None:
-            self.v_limit_mps = v_limit
+        out = np.flatnonzero(~admissible)  # the robots outside the set (the model's mismatch)
+        limited = np.zeros((len(r), len(LIMIT_NAMES)), dtype=bool)
+        for j, name in _REFERENCE_ORDER:
+            move = target[:, j] - v[:, j]
+            col = ref[:, j]
+            new = v[:, j] + largest_step(base, col * move[:, None], room) * move
+            if len(out):  # outside the set: the least-violating move
+                new[out] = self._least_excess(base[out], col[out], room[out], v[out, j], target[out, j])
+            new = np.where(move != 0.0, new, v[:, j])
+            base = base + col * (new - v[:, j])[:, None]
+            v[:, j] = new
+            short = (np.abs(new - wanted[:, j]) > LIMITED_TOLERANCE[j]) & ((np.abs(wanted[:, j]) > np.abs(new)) | (new * wanted[:, j] < 0.0))
+            limited[:, LIMIT_NAMES.index(name)] = short
+        self._v[r] = v
+        v_limit = self._speed_limit(i, v_ox, x0, v, dc, tilt, admissible)
+        steer = limited[:, LIMIT_NAMES.index("steer")]
+        st = np.flatnonzero(steer)
+        if len(st):  # the steer before the speed: slow down to where the asked steer fits
+            v_limit[st] = np.minimum(v_limit[st], self._speed_for_steer(x0[st], v[st], wanted[st, 0], dc[st], tilt[st]))
+        last = self._v_limit[r]
+        last = np.where(np.isnan(last), v_limit, last)
         step_v = self.cfg.speed_limit_rate_mps2 * dt_s
-        self.v_limit_mps = v_limit = self.v_limit_mps + max(-step_v, min(step_v, v_limit - self.v_limit_mps))
-        if v_limit < self.speeds_mps[-1] - 1e-9 and v_ox_mps > v_limit - self.cfg.v_step_mps:
-            limited.append("speed")
-        ss = self.ss_ref[i] @ v + self.ss_dist[i] * dc  # steady [phi_b, tan delta_r] at this speed
-        vv = max(v_ox_mps, self.cfg.v_min_mps)
-        self.status = GovernorStatus(
-            roll_budget_rad=self.roll_limit_rad,
-            steer_limit_rad=abs(v[0]) if "steer" in limited else self.front_steer_max_rad,
-            limiting=bool(limited), limited=tuple(limited),
-            predicted_roll_rad=float(ss[0]),
-            predicted_yaw_rate_rps=float(vv * (v[0] - ss[1]) / self.l),
-            speed_limit_mps=v_limit, admissible=bool(admissible), road_tilt_rad=self.tilt_rad,
-        )
+        v_limit = last + np.minimum(np.maximum(v_limit - last, -step_v), step_v)
+        self._v_limit[r] = v_limit
+        limited[:, LIMIT_NAMES.index("speed")] = (v_limit < self.speeds_mps[-1] - 1e-9) & (v_ox > v_limit - self.cfg.v_step_mps)
+        self._limited[r] = limited
+        # The steady [phi_b, tan delta_r] at this speed.
+        ss_ref = self.ss_ref[i]  # (R, 2, 3)
+        ss = ss_ref[:, :, 0] * v[:, None, 0] + ss_ref[:, :, 1] * v[:, None, 1] + ss_ref[:, :, 2] * v[:, None, 2] + self.ss_dist[i] * dc[:, None]
+        vv = np.maximum(v_ox, self.cfg.v_min_mps)
+        s = self._status
+        s["steer_limit_rad"][r] = np.where(steer, np.abs(v[:, 0]), self.front_steer_max_rad)
+        s["predicted_roll_rad"][r] = ss[:, 0]
+        s["predicted_yaw_rate_rps"][r] = vv * (v[:, 0] - ss[:, 1]) / self.l
+        s["speed_limit_mps"][r] = v_limit
+        s["admissible"][r] = admissible
 
-    def _least_excess(self, base, col, room, vj, rj) -> float:
+    def _least_excess(self, base, col, room, vj, rj) -> np.ndarray:
         """Outside the set: hold the reference, or take it toward 0 (toward the request only where that
         is toward 0 too), whichever least violates the set, summed over the rows (violation). Never a
         larger reference outside it."""
         best, best_v = violation(base, room), vj
-        cands = [0.5 * vj, 0.0]
-        if abs(rj) < abs(vj) and rj * vj >= 0.0:
-            cands.append(rj)
-        for cand in cands:
-            e = violation(base + col * (cand - vj), room)
-            if e < best - 1e-9:
-                best, best_v = e, cand
+        toward_zero = (np.abs(rj) < np.abs(vj)) & (rj * vj >= 0.0)
+        for cand, allowed in ((0.5 * vj, True), (0.0 * vj, True), (rj, toward_zero)):
+            e = violation(base + col * (cand - vj)[:, None], room)
+            better = allowed & (e < best - 1e-9)
+            best, best_v = np.where(better, e, best), np.where(better, cand, best_v)
         return best_v
 
-    def _speed_for_steer(self, x0: np.ndarray, v: np.ndarray, delta_f_rad: float, dc: float) -> float:
+    def _speed_for_steer(self, x0, v, delta_f_rad, dc, tilt) -> np.ndarray:
         """The grid speed at which the asked steer turns tightest inside the set (the other references as
-        applied, from x0): the steer the set admits there, and the steady yaw rate it gives."""
-        base = self._rows(slice(None), x0, v, dc)  # (speeds, rows)
-        move = delta_f_rad - v[0]
-        slope = self.ref[:, :, 0] * move
-        room = self.room
-        with np.errstate(divide="ignore", invalid="ignore"):
-            up = np.where(slope > 1e-12, (room - base) / slope, np.inf)
-            down = np.where(slope < -1e-12, (-room - base) / slope, np.inf)
-        kappa = np.clip(np.minimum(up.min(axis=1), down.min(axis=1)), 0.0, 1.0)
-        kappa[np.max(np.abs(base) - room, axis=1) > 0.0] = 0.0  # outside the set there: no steer
-        steer = v[0] + kappa * move
-        applied = v[None, :].repeat(len(self.speeds_mps), axis=0)
-        applied[:, 0] = steer
-        tan_r = np.einsum("kj,kj->k", self.ss_ref[:, 1], applied) + self.ss_dist[:, 1] * dc
+        applied, from x0): the steer the set admits there, and the steady yaw rate it gives. Per robot."""
+        base = _dot(self.free_t, x0[:, None]) + _dot(self.ref_t, v[:, None]) + self.dist * dc[:, None, None] \
+            - self.tilt_rows * tilt[:, None, None]  # (R, speeds, rows)
+        move = delta_f_rad - v[:, 0]
+        kappa = largest_step(base, self.ref_t[:, 0] * move[:, None, None], self.room)
+        kappa = np.where(excess(base, self.room) > 0.0, 0.0, kappa)  # outside the set there: no steer
+        steer = v[:, :1] + kappa * move[:, None]  # (R, speeds)
+        tan_r = (self.ss_ref[:, 1, 0] * steer + self.ss_ref[:, 1, 1] * v[:, 1:2] + self.ss_ref[:, 1, 2] * v[:, 2:3]
+                 + self.ss_dist[:, 1] * dc[:, None])
         yaw = self.speeds_mps * (steer - tan_r) / self.l
-        return float(self.speeds_mps[int(np.argmax(np.abs(yaw)))])
+        return self.speeds_mps[np.argmax(np.abs(yaw), axis=1)]
 
-    def _rows(self, k, x0: np.ndarray, v: np.ndarray, dc: float) -> np.ndarray:
-        """The predicted rows at grid speed(s) k, scaled by their limits, the road's tilt off the roll rows."""
-        return self.free[k] @ x0 + self.ref[k] @ v + self.dist[k] * dc - self.tilt_rows * self.tilt_rad
+    def _pair_rows(self, i, x0, v, dc, tilt) -> np.ndarray:
+        """The rows of the two grid speeds around bin i (the model is frozen at a grid speed), scaled by
+        their limits, the road's tilt off the roll rows. (R, rows)."""
+        return (_dot(self.pair_free_t[i], x0) + _dot(self.pair_ref_t[i], v) + self.pair_dist[i] * dc[:, None]
+                - self.pair_tilt_rows * tilt[:, None])
 
-    def _pair_rows(self, i: int, x0: np.ndarray, v: np.ndarray, dc: float) -> np.ndarray:
-        """The rows of the two grid speeds around bin i (the model is frozen at a grid speed)."""
-        return self.pair_free[i] @ x0 + self.pair_ref[i] @ v + self.pair_dist[i] * dc - self.pair_tilt_rows * self.tilt_rad
-
-    def _admissible_at(self, k: int, x0: np.ndarray, v: np.ndarray, dc: float) -> float:
-        return excess(self._rows(k, x0, v, dc), self.room[k])
-
-    def _speed_limit(self, i: int, v_ox_mps: float, x0: np.ndarray, v: np.ndarray, dc: float, admissible: bool) -> float:
+    def _speed_limit(self, i, v_ox, x0, v, dc, tilt, admissible) -> np.ndarray:
         """The drive's speed limit: the next grid speed up if (x0, v) is admissible there too, else
-        this one; outside the set here, the highest admissible grid speed below (the drive brakes)."""
+        this one; outside the set here, the neighbouring grid speed that brings it back the most (down
+        when the roll binds, its response falling with V_ox, Eq. (K_P); up at a crawl, where the rear
+        steer binds); neither: hold the speed. Never a brake into the crawl."""
         top = len(self.speeds_mps) - 1
-        if admissible:
-            if i < top and self._admissible_at(i + 1, x0, v, dc) <= 0.0:
-                return float(self.speeds_mps[i + 1])
-            return float(self.speeds_mps[i])
-        # Outside the set here: the neighbouring grid speed that brings it back the most (down when
-        # the roll binds, its response falling with V_ox, Eq. (K_P); up at a crawl, where the rear
-        # steer binds); neither: hold the speed. Never a brake into the crawl.
-        here = excess(self._pair_rows(i, x0, v, dc), self.pair_room[i])
-        best, best_k = here, i
-        for k in (i - 2, i + 1) if v_ox_mps < self.cfg.crawl_speed_mps else (i - 2,):
-            if 0 <= k <= top:
-                e = excess(self._pair_rows(k, x0, v, dc), self.pair_room[k])
-                if e < best - 1e-9:
-                    best, best_k = e, k
-        return float(self.speeds_mps[best_k])
+        up = np.minimum(i + 1, top)
+        up_rows = _dot(self.free_t[up], x0) + _dot(self.ref_t[up], v) + self.dist[up] * dc[:, None] - self.tilt_rows * tilt[:, None]
+        inside = np.where((i < top) & (excess(up_rows, self.room[up]) <= 0.0), up, i)
+        if admissible.all():
+            return self.speeds_mps[inside]
+        best, best_k = excess(self._pair_rows(i, x0, v, dc, tilt), self.pair_room[i]), i
+        for k, allowed in ((i - 2, np.ones(len(i), dtype=bool)), (i + 1, v_ox < self.cfg.crawl_speed_mps)):
+            ok = allowed & (k >= 0) & (k <= top)
+            kk = np.minimum(np.maximum(k, 0), top)
+            e = excess(self._pair_rows(kk, x0, v, dc, tilt), self.pair_room[kk])
+            better = ok & (e < best - 1e-9)
+            best, best_k = np.where(better, e, best), np.where(better, kk, best_k)
+        return self.speeds_mps[np.where(admissible, inside, best_k)]
 
     # -- outside locomotion -------------------------------------------------------------------
-    def limit_p1yd(self, p1yd_m: float) -> float:
+    def limit_p1yd(self, p1yd_m):
         """At standstill P1y settles at P1yd (Eq. (u_DCM) with the feed-forward): the roll it gives,
         -P1yd / l_eq, within the roll bound of the road's tilt, |phi_b - c| <= roll_limit."""
-        lo = -self.l_eq * math.sin(self.roll_limit_rad + self.tilt_rad)
-        hi = self.l_eq * math.sin(self.roll_limit_rad - self.tilt_rad)
-        return max(lo, min(hi, p1yd_m)) if lo <= hi else 0.5 * (lo + hi)
+        out = self._limit_p1yd(self._in(p1yd_m), self._tilt)
+        return float(out[0]) if self.lone else out
 
-    def standstill(self, p1yd_m: float, dt_s: float, road_tilt_rad: float = 0.0) -> tuple[float, float]:
+    def _limit_p1yd(self, p1yd_m: np.ndarray, tilt: np.ndarray) -> np.ndarray:
+        lo = -self.l_eq * np.sin(self.roll_limit_rad + tilt)
+        hi = self.l_eq * np.sin(self.roll_limit_rad - tilt)
+        return np.where(lo <= hi, np.minimum(np.maximum(p1yd_m, lo), hi), 0.5 * (lo + hi))
+
+    def standstill(self, p1yd_m, dt_s: float, road_tilt_rad=0.0, which=True):
         """Outside locomotion: delta_f back to 0 (standstill balance assumes it, paper before
         Eq. (tau_drive)) at the servo's rate, P1yd within the roll bound. Returns (delta_f, P1yd)."""
-        self.tilt_rad = road_tilt_rad
-        p1yd = self.limit_p1yd(p1yd_m)
+        w = self._in(which).astype(bool)
+        tilt = self._tilt = np.where(w, self._in(road_tilt_rad), self._tilt)
+        asked = self._in(p1yd_m)
+        p1yd = self._limit_p1yd(asked, tilt)
         step = self.cfg.front_steer_rate_rps * dt_s
-        df = self.v_applied[0]
-        df += max(-step, min(step, -df))
-        self.v_applied = np.array([df, p1yd, 0.0])
-        self.v_limit_mps = None  # locomotion starts from the governed limit, not from the last one
-        self._since_s = math.inf
-        limited = ("p1yd",) if p1yd != p1yd_m else ()
-        self.status = GovernorStatus(self.roll_limit_rad, 0.0, bool(limited), limited,
-                                     -math.asin(max(-1.0, min(1.0, p1yd / self.l_eq))), 0.0,
-                                     float(self.speeds_mps[-1]), True)
-        return df, p1yd
+        df = self._v[:, 0]
+        df = df + np.minimum(np.maximum(-df, -step), step)
+        self._v = np.where(w[:, None], np.stack([df, p1yd, np.zeros(self.n)], axis=1), self._v)
+        self._v_limit = np.where(w, np.nan, self._v_limit)  # locomotion starts from the governed limit, not from the last one
+        self._since_s = np.where(w, np.inf, self._since_s)
+        limited = np.zeros((self.n, len(LIMIT_NAMES)), dtype=bool)
+        limited[:, 0] = p1yd != asked
+        self._limited = np.where(w[:, None], limited, self._limited)
+        s = self._status
+        s["steer_limit_rad"] = np.where(w, 0.0, s["steer_limit_rad"])
+        s["predicted_roll_rad"] = np.where(w, -np.arcsin(np.minimum(np.maximum(p1yd / self.l_eq, -1.0), 1.0)), s["predicted_roll_rad"])
+        s["predicted_yaw_rate_rps"] = np.where(w, 0.0, s["predicted_yaw_rate_rps"])
+        s["speed_limit_mps"] = np.where(w, float(self.speeds_mps[-1]), s["speed_limit_mps"])
+        s["admissible"] = np.where(w, True, s["admissible"])
+        return self._out(df), self._out(p1yd)
 
-    def mark_limited(self, what: str) -> None:
+    def mark_limited(self, what: str, which=True) -> None:
         """Name `what` in this tick's status as limited (the kept clamp drive, the standstill spin share)."""
-        if what not in self.status.limited:
-            self.status.limited, self.status.limiting = self.status.limited + (what,), True
+        k = LIMIT_NAMES.index(what)
+        self._limited[:, k] |= self._in(which).astype(bool)

@@ -68,3 +68,47 @@ def test_the_limbs_of_a_batch_equal_each_robot_alone_bit_for_bit():
     assert gaits_seen == {0, 1, 2} and support_seen
     assert _bits_equal(np.array(batch.targets()), np.array([a.targets() for a in alone]).T)
     assert [int(g) for g in batch.cpg.gait] == [a.cpg.gait for a in alone]
+
+
+def test_the_governor_of_a_batch_decides_each_robot_as_alone_bit_for_bit():
+    """Six robots at different speeds, states, requests, held disturbances and road tilts, some of
+    them outside the set, over 400 ticks with robots leaving for standstill and coming back: the
+    batch's references, speed limits and status are each lone governor's, exactly."""
+    from control.governor import LIMIT_NAMES, Governor
+    from twin.twin import nominal_geometry
+
+    g, c, n = nominal_geometry(True, 70.0), ControlConfig(), 6
+
+    def make(batch):
+        return Governor(g.omega_rps, g.l_m, g.l_f_m, g.l_eq_m, (c.balance.lambda1, c.balance.lambda2), g.lean_set_d_mps2,
+                        g.outrigger_rad, c.drive.front_steer_max_rad, 2.2, c.balance.steer_rate_max_rps, c.governor, n=batch)
+
+    batch, alone = make(n), [make(None) for _ in range(n)]
+    rng = np.random.default_rng(3)
+    outside_seen = 0
+    for k in range(400):
+        v = np.clip(0.2 + 1.6 * rng.random(n), 0.2, 2.2)
+        x0 = rng.normal(0.0, [0.01, 0.1, 0.15, 0.1], (n, 4))
+        request = np.stack([rng.choice([-0.3, 0.0, 0.3], n), rng.uniform(-0.05, 0.05, n), rng.uniform(-0.3, 0.3, n)], axis=1)
+        d, tilt = rng.uniform(-0.5, 0.5, n), rng.uniform(-0.03, 0.03, n)
+        moving = rng.random(n) > 0.1
+        batch.observe(d, 0.002)
+        got = batch.step(v, x0, request, 0.002, tilt, which=moving)
+        batch.standstill(request[:, 1], 0.002, tilt, which=~moving)
+        for i, a in enumerate(alone):
+            a.observe(float(d[i]), 0.002)
+            if moving[i]:
+                ref = a.step(float(v[i]), x0[i], request[i], 0.002, float(tilt[i]))
+                assert ref.tobytes() == got[i].tobytes()
+            else:
+                a.standstill(float(request[i, 1]), 0.002, float(tilt[i]))
+        status = batch.status
+        outside_seen += int(np.sum(~status.admissible))
+        for i, a in enumerate(alone):
+            s = a.status
+            assert (s.speed_limit_mps, s.predicted_roll_rad, s.predicted_yaw_rate_rps, s.admissible, s.steer_limit_rad) == (
+                status.speed_limit_mps[i], status.predicted_roll_rad[i], status.predicted_yaw_rate_rps[i],
+                status.admissible[i], status.steer_limit_rad[i])
+            assert a.v_applied.tobytes() == batch.v_applied[i].tobytes()
+            assert s.limited == tuple(name for name, f in zip(LIMIT_NAMES, status.limited[i]) if f)
+    assert outside_seen > 0  # the outside-the-set branches were taken
