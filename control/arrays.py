@@ -12,7 +12,8 @@ its 8x real time. The same functions on floats give the same bits: numpy's float
 exp, log, sqrt, arctan2 and arcsin are the C library's, which `math` calls too
 (tests/test_arrays.py), so a robot in a batch of 64 and the same robot alone agree exactly.
 The rules that keep it so: write x * x, not x ** 2 (numpy squares, Python calls pow); no hypot;
-sums over a fixed number of terms written out, not np.sum (pairwise from 8 terms on).
+sums over a fixed number of terms written out, not np.sum (pairwise from 8 terms on); tanh, hypot
+and power only through this module (numpy's own differ from the C library's).
 """
 
 from __future__ import annotations
@@ -26,7 +27,7 @@ class Floats:
     """The numpy functions the laws use, on Python floats and bools (one robot)."""
 
     pi = math.pi
-    sin, cos, tan, exp, log, sqrt = math.sin, math.cos, math.tan, math.exp, math.log, math.sqrt  # builtins: no binding
+    sin, cos, tan, exp, log, sqrt, expm1 = math.sin, math.cos, math.tan, math.exp, math.log, math.sqrt, math.expm1  # builtins: no binding
     arctan2, arcsin, arctan, isfinite, copysign = math.atan2, math.asin, math.atan, math.isfinite, math.copysign
     abs = abs
     minimum, maximum = min, max
@@ -68,6 +69,10 @@ class Floats:
         return table[index]
 
     @staticmethod
+    def tanh(x):
+        return _tanh(FLOATS, x)
+
+    @staticmethod
     def interp(x, xs, ys):
         """np.interp for one float, in numpy's own arithmetic (slope (x - x_j) + y_j on [x_j, x_j+1))."""
         if x < xs[0]:
@@ -86,7 +91,7 @@ class Arrays:
     """numpy over a leading robot axis, with the same signatures as Floats."""
 
     pi = math.pi
-    sin, cos, tan, exp, log, sqrt = np.sin, np.cos, np.tan, np.exp, np.log, np.sqrt  # ufuncs: no binding
+    sin, cos, tan, exp, log, sqrt, expm1 = np.sin, np.cos, np.tan, np.exp, np.log, np.sqrt, np.expm1  # ufuncs: no binding
     arctan2, arcsin, arctan, isfinite, copysign = np.arctan2, np.arcsin, np.arctan, np.isfinite, np.copysign
     abs, minimum, maximum, sign, ceil, logical_not = np.abs, np.minimum, np.maximum, np.sign, np.ceil, np.logical_not
     where, any, all, interp = staticmethod(np.where), staticmethod(np.any), staticmethod(np.all), staticmethod(np.interp)
@@ -94,6 +99,10 @@ class Arrays:
     @staticmethod
     def take(table, index):
         return np.asarray(table)[index]
+
+    @staticmethod
+    def tanh(x):
+        return _tanh(ARRAYS, x)
 
     @staticmethod
     def clip(x, lo, hi):
@@ -108,9 +117,28 @@ class Arrays:
 FLOATS, ARRAYS = Floats(), Arrays()
 
 
-def namespace(x) -> Floats | Arrays:
-    """The namespace of a batch value: Arrays for a numpy array, Floats for a float or bool."""
-    return ARRAYS if isinstance(x, np.ndarray) else FLOATS
+def _tanh(xp, x):
+    """tanh from expm1, in both types: numpy's own tanh is not the C library's (it differs in the last
+    bit for 13 % of arguments), expm1 is. Exact to a few ulp; +-1 past |x| = 20."""
+    e = xp.expm1(2.0 * xp.clip(x, -20.0, 20.0))
+    return e / (e + 2.0)
+
+
+_NDARRAY = np.ndarray
+
+
+def namespace(*values) -> Floats | Arrays:
+    """The namespace of batch values: Arrays if any is a numpy array, Floats for floats and bools."""
+    for x in values:
+        if type(x) is _NDARRAY:
+            return ARRAYS
+    return FLOATS
+
+
+def columns(a) -> list:
+    """The components of a vector per robot: floats for one robot's (k,) array, (N,) columns of a batch's (N, k)."""
+    a = np.asarray(a)
+    return a.tolist() if a.ndim == 1 else list(a.T)
 
 
 def batch_namespace(n: int | None) -> Floats | Arrays:

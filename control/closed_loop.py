@@ -132,9 +132,9 @@ def unit_responses(omega_rps: float, v_ox_mps: float, l_m: float, l_f_m: float, 
             np.array([-c * v2l, k.k_p * v2l]) / det, np.array([c, -k.k_p]) / det)
 
 
-def delta_f_model_dot(v_ox_mps: float, l_m: float, l_f_m: float, delta_f_rad: float, delta_f_rate_rps: float) -> float:
+def delta_f_model_dot(v_ox_mps, l_m: float, l_f_m: float, delta_f_rad, delta_f_rate_rps):
     """The front steer's part of V_by_dot, m/s^2: -(V_ox^2/L) delta_f - (L_r/L) V_ox delta_f_dot.
 
     Added to Eq. (V_by_DOB)'s V_by_model_dot (our feedforward; see the module docstring).
     """
-    return -(v_ox_mps**2 / l_m) * delta_f_rad - ((l_m - l_f_m) / l_m) * v_ox_mps * delta_f_rate_rps
+    return -(v_ox_mps * v_ox_mps / l_m) * delta_f_rad - ((l_m - l_f_m) / l_m) * v_ox_mps * delta_f_rate_rps

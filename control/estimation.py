@@ -10,6 +10,7 @@ from __future__ import annotations
 from typing import NamedTuple
 
 from control import locomotion, standstill
+from control.arrays import namespace
 from control.rotations import euler_rates, roll_pitch_yaw
 
 
@@ -43,7 +44,7 @@ def estimate(s, geometry, attitude: tuple[float, float] | None = None) -> Estima
     return Estimate(roll, pitch, roll_rate, yaw_rate, p1y, p1y_dot, delta_r, omega_r, v_ox, v_ry, v_by)
 
 
-def ground_wheel_speed(prev_rps: float | None, omega_r_rps: float, dt_s: float, accel_max_rps2: float) -> float:
+def ground_wheel_speed(prev_rps, omega_r_rps, dt_s: float, accel_max_rps2: float):
     """omega_r as a wheel on the ground could have it: slew-limited to accel_max_rps2 (ours).
 
     On the ground the rear wheel carries the robot, and the drive cannot change its speed faster
@@ -55,4 +56,4 @@ def ground_wheel_speed(prev_rps: float | None, omega_r_rps: float, dt_s: float, 
     if prev_rps is None or accel_max_rps2 <= 0.0:
         return omega_r_rps
     step = accel_max_rps2 * dt_s
-    return prev_rps + max(-step, min(step, omega_r_rps - prev_rps))
+    return prev_rps + namespace(omega_r_rps).clip(omega_r_rps - prev_rps, -step, step)

@@ -287,7 +287,20 @@ class Governor:
         self.ss_ref = self.ref[:, ss_rows] * units[None, :, None]
         self.ss_dist = self.dist[:, ss_rows] * units[None, :]
 
-    def reset(self) -> None:
+    def reset(self, which=True) -> None:
+        """Back to the start (the robots in `which`: a batch's fallen robots)."""
+        if which is not True:
+            w = self._in(which).astype(bool)
+            if w.all():
+                return self.reset()
+            old = (self._v, self._v_limit, self._since_s, self._d_slow, self._tilt, self._limited, dict(self._status))
+            self.reset()
+            self._v = np.where(w[:, None], self._v, old[0])
+            self._v_limit, self._since_s = np.where(w, self._v_limit, old[1]), np.where(w, self._since_s, old[2])
+            self._d_slow, self._tilt = np.where(w, self._d_slow, old[3]), np.where(w, self._tilt, old[4])
+            self._limited = np.where(w[:, None], self._limited, old[5])
+            self._status = {k: np.where(w, v, old[6][k]) for k, v in self._status.items()}
+            return None
         n = self.n
         self._v = np.zeros((n, 3))  # [delta_f_cmd, P1yd, V_byd] as applied
         self._v_limit = np.full(n, np.nan)  # the speed limit as applied (rate limited); NaN: not yet in locomotion
@@ -543,6 +556,12 @@ class Governor:
         s["speed_limit_mps"] = np.where(w, float(self.speeds_mps[-1]), s["speed_limit_mps"])
         s["admissible"] = np.where(w, True, s["admissible"])
         return self._out(df), self._out(p1yd)
+
+    def give_way_p1yd(self, p1yd_m, which=True) -> None:
+        """At standstill, the lean request given way to the spin it drives (standstill.spin_share): applied, and said."""
+        w = self._in(which).astype(bool)
+        self._v[:, 1] = np.where(w, self._in(p1yd_m), self._v[:, 1])
+        self._limited[:, 0] |= w
 
     def mark_limited(self, what: str, which=True) -> None:
         """Name `what` in this tick's status as limited (the kept clamp drive, the standstill spin share)."""

@@ -72,8 +72,9 @@ class Limbs:
             self.q_limb_rad[j] = [xp.where(which, r, q) for r, q in zip(self._rest[j], self.q_limb_rad[j])]
         self.neck_rad = [xp.where(which, 0.0, v) for v in self.neck_rad]
 
-    def step(self, dt_s: float, v_ox_mps, roll_rad, yaw_rate_rps, support) -> bool:
-        """Advance the limb clock by dt_s; at a limb tick, the new commands. Returns whether it ticked."""
+    def step(self, dt_s: float, v_ox_mps, roll_rad, yaw_rate_rps, support, which=True) -> bool:
+        """Advance the limb clock by dt_s; at a limb tick, the new commands for the robots in `which`
+        (a batch's others keep theirs). Returns whether it ticked."""
         c, g, xp = self.config, self.geometry, self.xp
         # Limbs at limb_rate_hz on average: the clock carries the remainder, h is the true elapsed time.
         self.clock_s += dt_s
@@ -84,6 +85,30 @@ class Limbs:
         h = self.elapsed_s
         self.clock_s -= period
         self.elapsed_s = 0.0
+        if which is not True:
+            return self._masked_step(h, v_ox_mps, roll_rad, yaw_rate_rps, support, which)
+        self._tick(h, v_ox_mps, roll_rad, yaw_rate_rps, support)
+        return True
+
+    def _masked_step(self, h, v_ox_mps, roll_rad, yaw_rate_rps, support, which) -> bool:
+        xp, cpg, sel = self.xp, self.cpg, self.cpg.selector
+        keep = lambda new, old: xp.where(which, new, old)  # noqa: E731
+        old = (cpg.theta_cpg_rad, dict(cpg.theta_rad), dict(cpg.theta_d_rad), dict(cpg.phase_rate_rps), sel.gait,
+               sel._candidate, sel._candidate_s, self.support_blend, {j: list(q) for j, q in self.q_limb_rad.items()}, list(self.neck_rad))
+        self._tick(h, v_ox_mps, roll_rad, yaw_rate_rps, support)
+        cpg.theta_cpg_rad = keep(cpg.theta_cpg_rad, old[0])
+        for j in LIMBS:
+            cpg.theta_rad[j], cpg.theta_d_rad[j] = keep(cpg.theta_rad[j], old[1][j]), keep(cpg.theta_d_rad[j], old[2][j])
+            cpg.phase_rate_rps[j] = keep(cpg.phase_rate_rps[j], old[3][j])
+            self.q_limb_rad[j] = [keep(q, q0) for q, q0 in zip(self.q_limb_rad[j], old[8][j])]
+        sel.gait, sel._candidate, sel._candidate_s = keep(sel.gait, old[4]), keep(sel._candidate, old[5]), keep(sel._candidate_s, old[6])
+        self.support_blend = keep(self.support_blend, old[7])
+        self.neck_rad = [keep(v, v0) for v, v0 in zip(self.neck_rad, old[9])]
+        return True
+
+    def _tick(self, h: float, v_ox_mps, roll_rad, yaw_rate_rps, support) -> None:
+        """One limb tick, h after the last, for every robot."""
+        c, g, xp = self.config, self.geometry, self.xp
         cpg = self.cpg
         cpg.step(v_ox_mps, h)
         b = self.support_blend = self.support_blend + (xp.where(support, 1.0, 0.0) - self.support_blend) * min(1.0, h / SUPPORT_BLEND_S)
@@ -108,7 +133,10 @@ class Limbs:
             self.q_limb_rad[j] = self.ik[j].solve_list(self.q_limb_rad[j], (x, z), pitch, iterations=1)
         self.neck_rad = [neck.neck_yaw(yaw_rate_rps, c.neck.yaw_gain_s, c.neck.yaw_limit_rad),
                          neck.neck_pitch(cpg.theta_cpg_rad, c.neck.g_neck_rad)]
-        return True
+
+    def rest_targets(self) -> list:
+        """The fallen mode's targets in JOINTS order: the rest pose, the neck straight."""
+        return [v for j in LIMBS for v in self._rest[j]] + [0.0 * v for v in self.neck_rad]
 
     def targets(self) -> list:
         """Every joint's target in JOINTS order (floats, or arrays over the batch)."""

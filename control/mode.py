@@ -30,47 +30,54 @@ speed flipped the mode at every tick.
 The locomotion law is never active below `locomotion_on_speed_mps` or with
 the rear wheel far from straight: its steering-rate command divides by
 R_r omega_r cos(delta_r).
+
+Over a batch (control/arrays.py) each robot has its own machine: modes, directions and waits are
+indices (into MODES, DIRECTIONS, WAITS), ints for one robot or int arrays over N, and every
+transition is a mask on the mode the robot was in.
 """
 
 from __future__ import annotations
 
 import math
 
+from control.arrays import batch_namespace, namespace
 from control.config import ModeConfig
 
-STANDSTILL, TRANSITION, LOCOMOTION, SUPPORT, FALLEN = "standstill", "transition", "locomotion", "support", "fallen"
-MODES = (STANDSTILL, TRANSITION, LOCOMOTION, SUPPORT, FALLEN)
+MODES = ("standstill", "transition", "locomotion", "support", "fallen")  # the names the state shows
+STANDSTILL, TRANSITION, LOCOMOTION, SUPPORT, FALLEN = range(5)
+DIRECTIONS = ("none", "start", "stop")  # while in transition
+NONE, START, STOP = range(3)
+WAITS = (None, "feet", "spin", "lean")  # why a start asked for waits, in standstill or a stop
+NO_WAIT, FEET, SPIN, LEAN = range(4)
 HALF_PI = 0.5 * math.pi
 
 
 class ModeMachine:
-    def __init__(self, config: ModeConfig, standstill_sign: float = 1.0) -> None:
+    def __init__(self, config: ModeConfig, standstill_sign=1.0, n: int | None = None) -> None:
         self.config = config
-        self.mode = STANDSTILL
-        self.direction = "none"  # "start" | "stop" while in transition
-        self.standstill_sign = 1.0 if standstill_sign >= 0 else -1.0
-        self.start_wait: str | None = None  # why a start asked for waits, in standstill or a stop ("feet", "spin", "lean")
+        xp = namespace(standstill_sign) if n is None else batch_namespace(n)
+        self.mode = xp.full(n, STANDSTILL)
+        self.direction = xp.full(n, NONE)
+        self.standstill_sign = xp.where(standstill_sign >= 0, 1.0, -1.0) + xp.full(n, 0.0)
+        self.start_wait = xp.full(n, NO_WAIT)
 
-    def locomotion_law_allowed(self, v_ox_mps: float, delta_r_rad: float) -> bool:
-        """The guard of the locomotion law: rolling forward fast enough, rear wheel near straight."""
+    def locomotion_law_allowed(self, v_ox_mps, delta_r_rad):
+        """The guard of the locomotion law: rolling forward fast enough, rear wheel near straight.
+        Rolling fast with the wheel still turned, only the steering law can hold the turn."""
         c = self.config
-        if v_ox_mps >= c.locomotion_on_fast_speed_mps and abs(delta_r_rad) <= c.locomotion_on_fast_steer_rad:
-            return True  # rolling fast with the wheel still turned: only the steering law can hold the turn
-        return v_ox_mps >= c.locomotion_on_speed_mps and abs(delta_r_rad) <= c.locomotion_on_steer_rad
+        fast = (v_ox_mps >= c.locomotion_on_fast_speed_mps) & (abs(delta_r_rad) <= c.locomotion_on_fast_steer_rad)
+        return fast | ((v_ox_mps >= c.locomotion_on_speed_mps) & (abs(delta_r_rad) <= c.locomotion_on_steer_rad))
 
-    def has_fallen(self, roll_rad: float, roll_rate_rps: float, omega_rps: float) -> bool:
+    def has_fallen(self, roll_rad, roll_rate_rps, omega_rps: float):
         """Fallen: |phi_b| past fallen_roll_rad, or past the outriggers with a roll 'capture point'
         phi_b + phi_b_dot/omega (the E2PMD-LIP's DCM in roll) beyond fallen_capture_roll_rad."""
         c = self.config
-        if abs(roll_rad) >= c.fallen_roll_rad:
-            return True
         capture = roll_rad + roll_rate_rps / omega_rps
-        return abs(roll_rad) >= c.fallen_outrigger_rad and abs(capture) >= c.fallen_capture_roll_rad and capture * roll_rad > 0
+        over = (abs(roll_rad) >= c.fallen_outrigger_rad) & (abs(capture) >= c.fallen_capture_roll_rad) & (capture * roll_rad > 0)
+        return (abs(roll_rad) >= c.fallen_roll_rad) | over
 
-    def update(
-        self, wants_motion: bool, v_ox_mps: float, delta_r_rad: float, support_requested: bool = False, feet_down: bool = False,
-        fallen: bool = False, upright: bool = True, still: bool = True, settled: bool = True,
-    ) -> str:
+    def update(self, wants_motion, v_ox_mps, delta_r_rad, support_requested=False, feet_down=False,
+               fallen=False, upright=True, still=True, settled=True):
         """Advance the machine. `feet_down`: the limbs are still (partly) on the ground after the
         support posture; no start until they are up, or the wheel would drive against their grip.
         `fallen`: has_fallen() of this tick; the fallen mode is left only by a reset.
@@ -78,68 +85,67 @@ class ModeMachine:
         rate is below ModeConfig.start_yaw_rate_max_rps. A start waits for both, and `start_wait`
         says which it waits for (the state's `start_wait`, shown by the dashboard). `settled`:
         upright and still within the wider bounds of ModeConfig.start_abort_margin, which a start
-        not yet turned must keep (start_waits_until_turned)."""
+        not yet turned must keep (start_waits_until_turned). Each argument a bool or float for one
+        robot, or an array over the batch; returns the mode."""
         c = self.config
-        m = self.mode
-        self.start_wait = None
-        if m == FALLEN or fallen:
-            m, self.direction = FALLEN, "none"
-        elif m == STANDSTILL:
-            if support_requested:
-                m = SUPPORT
-            elif wants_motion:
-                self.start_wait = "feet" if feet_down else self._wait(upright, still)
-                if self.start_wait is None:
-                    m, self.direction = TRANSITION, "start"
-        elif m == SUPPORT:
-            if not support_requested:
-                m = STANDSTILL
-        elif m == TRANSITION and self.locomotion_law_allowed(v_ox_mps, delta_r_rad):
-            # Rolling fast enough with the wheel near straight: the locomotion law takes over in
-            # either direction of travel between the modes (its own stop path handles braking).
-            m, self.direction = LOCOMOTION, "none"
-        elif m == TRANSITION and self.direction == "start":
-            if not wants_motion and v_ox_mps < c.locomotion_off_speed_mps:
-                self.direction = "stop"
-            elif c.start_waits_until_turned and abs(delta_r_rad) > c.locomotion_on_steer_rad and not settled:
-                # Not yet turned, the start is not yet committed (ours): a lean or a
-                # spin that comes while the wheel still points sideways sends it back to standstill
-                # to wait, as a start from there does; swung on, the wheel crossed delta_r = 0 with no
-                # lateral authority and the locomotion law got the body already thrown. Only past
-                # twice the wait's bounds (`settled`): a start's own motion
-                # crosses them for a tick.
-                self.direction = "stop"
-        elif m == TRANSITION and self.direction == "stop":
-            # Going again before the stop has ended waits as a start from standstill does (ours);
-            # a stop that reaches standstill while its start waits ends there all the same.
-            self.start_wait = self._wait(upright, still) if wants_motion and c.restart_waits else None
-            if wants_motion and self.start_wait is None:
-                self.direction = "start"
-            elif abs(delta_r_rad) >= HALF_PI - c.standstill_steer_tolerance_rad:
-                m, self.direction = STANDSTILL, "none"
-                self.standstill_sign = 1.0 if delta_r_rad >= 0 else -1.0
-        elif m == LOCOMOTION:
-            if not wants_motion and v_ox_mps < c.locomotion_off_speed_mps:
-                m, self.direction = TRANSITION, "stop"
-            elif v_ox_mps < c.locomotion_stall_speed_mps:
-                # Stalled (or rolling backward) with the throttle on: the steering law has no
-                # authority; the transition's torque law takes over until the robot rolls again.
-                # Not upright or still spinning (often: on an outrigger, the lifted rear wheel
-                # read as a stall), it is a stop (ours): the start waits as from standstill.
-                m = TRANSITION
-                ready = not c.restart_waits or self._wait(upright, still) is None
-                self.direction = "start" if ready else "stop"
-        self.mode = m
+        xp = namespace(self.mode, v_ox_mps, wants_motion)
+        m, d, no = self.mode, self.direction, xp.logical_not
+        fall = (m == FALLEN) | fallen
+        wait = self._wait(xp, upright, still)
+        # The branches, each on the mode the robot was in.
+        standing, supported = no(fall) & (m == STANDSTILL), no(fall) & (m == SUPPORT)
+        allowed = self.locomotion_law_allowed(v_ox_mps, delta_r_rad)
+        moving = no(fall) & (m == TRANSITION)
+        # Rolling fast enough with the wheel near straight: the locomotion law takes over in
+        # either direction of travel between the modes (its own stop path handles braking).
+        handed = moving & allowed
+        starting = moving & no(allowed) & (d == START)
+        stopping = moving & no(allowed) & (d == STOP)
+        running = no(fall) & (m == LOCOMOTION)
+        slow = v_ox_mps < c.locomotion_off_speed_mps
+        # Standstill: support, or a start once nothing waits.
+        asked = standing & no(support_requested) & wants_motion
+        start_wait = xp.where(asked, xp.where(feet_down, FEET, wait), NO_WAIT)
+        go = asked & (start_wait == NO_WAIT)
+        # A start: given up when the throttle is off at a crawl, or (ours) while not yet turned: a lean
+        # or a spin that comes while the wheel still points sideways sends it back to standstill to
+        # wait, as a start from there does; swung on, the wheel crossed delta_r = 0 with no lateral
+        # authority and the locomotion law got the body already thrown. Only past twice the wait's
+        # bounds (`settled`): a start's own motion crosses them for a tick.
+        untuned = (c.start_waits_until_turned & (abs(delta_r_rad) > c.locomotion_on_steer_rad)) & no(settled)
+        abort = starting & ((no(wants_motion) & slow) | untuned)
+        # A stop: going again before it has ended waits as a start from standstill does (ours); a stop
+        # that reaches standstill while its start waits ends there all the same.
+        stop_wait = xp.where(stopping & wants_motion & c.restart_waits, wait, NO_WAIT)
+        start_wait = xp.where(stopping, stop_wait, start_wait)
+        again = stopping & wants_motion & (stop_wait == NO_WAIT)
+        landed = stopping & no(again) & (abs(delta_r_rad) >= HALF_PI - c.standstill_steer_tolerance_rad)
+        # Locomotion: a stop when the drive is off at a crawl; stalled (or rolling backward) with the
+        # throttle on, the steering law has no authority and the transition's torque law takes over
+        # until the robot rolls again. Not upright or still spinning (often: on an outrigger, the
+        # lifted rear wheel read as a stall), it is a stop (ours): the start waits as from standstill.
+        braked = running & no(wants_motion) & slow
+        stalled = running & no(braked) & (v_ox_mps < c.locomotion_stall_speed_mps)
+        ready = (not c.restart_waits) | (wait == NO_WAIT)
+        m = xp.where(fall, FALLEN, m)
+        m = xp.where(standing & support_requested, SUPPORT, xp.where(go, TRANSITION, m))
+        m = xp.where(supported & no(support_requested), STANDSTILL, m)
+        m = xp.where(handed, LOCOMOTION, xp.where(landed, STANDSTILL, m))
+        m = xp.where(braked | stalled, TRANSITION, m)
+        d = xp.where(fall | handed | landed, NONE, d)
+        d = xp.where(go | again, START, xp.where(abort | braked, STOP, d))
+        d = xp.where(stalled, xp.where(ready, START, STOP), d)
+        self.standstill_sign = xp.where(landed, xp.where(delta_r_rad >= 0, 1.0, -1.0), self.standstill_sign)
+        self.mode, self.direction, self.start_wait = m, d, start_wait
         return m
 
     @staticmethod
-    def _wait(upright: bool, still: bool) -> str | None:
-        return "spin" if not still else "lean" if not upright else None
+    def _wait(xp, upright, still):
+        return xp.where(xp.logical_not(still), SPIN, xp.where(xp.logical_not(upright), LEAN, NO_WAIT))
 
-    def standstill_goal(self, delta_r_rad: float) -> float:
+    def standstill_goal(self, delta_r_rad):
         """delta_r to hold or reach: +-pi/2, on the side the wheel is on (or was held at)."""
-        if self.mode == TRANSITION and self.direction == "stop":
-            return HALF_PI if delta_r_rad >= 0 else -HALF_PI
-        if self.mode == TRANSITION:
-            return 0.0
-        return self.standstill_sign * HALF_PI
+        xp = namespace(self.mode, delta_r_rad)
+        moving = self.mode == TRANSITION
+        stop_side = xp.where(delta_r_rad >= 0, HALF_PI, -HALF_PI)
+        return xp.where(moving & (self.direction == STOP), stop_side, xp.where(moving, 0.0, self.standstill_sign * HALF_PI))

@@ -1,10 +1,15 @@
-"""Quaternion helpers (w, x, y, z), pure floats: shared by the sensor layer, the controller and the viewer."""
+"""Quaternion helpers (w, x, y, z): shared by the sensor layer, the controller and the viewer.
+
+roll_pitch_yaw and euler_rates take one robot's vectors (floats out) or a batch's, with a leading
+robot axis (arrays out; control/arrays.py)."""
 
 from __future__ import annotations
 
 import math
 
 import numpy as np
+
+from control.arrays import columns, namespace
 
 
 def quat_mul(a, b) -> np.ndarray:
@@ -21,17 +26,18 @@ def quat_mul(a, b) -> np.ndarray:
 
 def roll_pitch_yaw(q_wxyz: np.ndarray) -> tuple[float, float, float]:
     """ZYX Euler angles (roll about x, pitch about y, yaw about z) of a unit quaternion."""
-    w, x, y, z = q_wxyz
-    roll = math.atan2(2.0 * (w * x + y * z), 1.0 - 2.0 * (x * x + y * y))
-    pitch = math.asin(max(-1.0, min(1.0, 2.0 * (w * y - z * x))))
-    yaw = math.atan2(2.0 * (w * z + x * y), 1.0 - 2.0 * (y * y + z * z))
+    w, x, y, z = columns(q_wxyz)
+    xp = namespace(w)
+    roll = xp.arctan2(2.0 * (w * x + y * z), 1.0 - 2.0 * (x * x + y * y))
+    pitch = xp.arcsin(xp.clip(2.0 * (w * y - z * x), -1.0, 1.0))
+    yaw = xp.arctan2(2.0 * (w * z + x * y), 1.0 - 2.0 * (y * y + z * z))
     return roll, pitch, yaw
 
 
-def euler_rates(roll: float, pitch: float, gyro_body: np.ndarray) -> tuple[float, float]:
+def euler_rates(roll, pitch, gyro_body) -> tuple:
     """Roll rate and yaw rate (rad/s) from body rates (ZYX Euler kinematics)."""
-    p, q, r = gyro_body
-    cp = max(math.cos(pitch), 1e-3)
-    roll_rate = p + (q * math.sin(roll) + r * math.cos(roll)) * math.tan(pitch)
-    yaw_rate = (q * math.sin(roll) + r * math.cos(roll)) / cp
-    return roll_rate, yaw_rate
+    p, q, r = gyro_body if isinstance(gyro_body, (tuple, list)) else columns(gyro_body)
+    xp = namespace(roll, pitch, p)
+    cp = xp.maximum(xp.cos(pitch), 1e-3)
+    turn = q * xp.sin(roll) + r * xp.cos(roll)
+    return p + turn * xp.tan(pitch), turn / cp

@@ -3,19 +3,21 @@
 Sign conventions (docs/MODEL.md): y is to the left; P1y is the
 lateral displacement of the E2PMD-LIP point mass from the support line,
 P1y = -l_eq sin(phi_b) for MuJoCo's roll phi_b about +x. u is the lateral
-acceleration of the support under the mass (+y).
+acceleration of the support under the mass (+y). States and inputs are floats for one robot or
+arrays over a batch (control/arrays.py).
 """
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
 
+from control.arrays import namespace
 
-def p1y_from_roll(roll_rad: float, roll_rate_rps: float, l_eq_m: float) -> tuple[float, float]:
+
+def p1y_from_roll(roll_rad, roll_rate_rps, l_eq_m: float) -> tuple:
     """(P1y, P1y_dot) of the E2PMD-LIP from the IMU's roll and roll rate, m and m/s."""
-    return -l_eq_m * math.sin(roll_rad), -l_eq_m * math.cos(roll_rad) * roll_rate_rps
+    xp = namespace(roll_rad)
+    return -l_eq_m * xp.sin(roll_rad), -l_eq_m * xp.cos(roll_rad) * roll_rate_rps
 
 
 def standstill_state_matrices(omega_rps: float) -> tuple[np.ndarray, np.ndarray]:
@@ -28,7 +30,7 @@ def k_xi_for_dcm_pole(omega_rps: float, dcm_pole: float) -> float:
     return omega_rps * (omega_rps - dcm_pole)
 
 
-def dcm_input(p1y_m: float, p1y_dot_mps: float, p1yd_m: float, k_xi: float, omega_rps: float, p1yd_dot_mps: float = 0.0) -> float:
+def dcm_input(p1y_m, p1y_dot_mps, p1yd_m, k_xi: float, omega_rps: float, p1yd_dot_mps=0.0):
     """u = K_xi (P1y - P1yd) + (K_xi/omega)(P1y_dot - P1yd_dot), m/s^2. Paper Eq. (u_DCM)."""
     return k_xi * (p1y_m - p1yd_m) + (k_xi / omega_rps) * (p1y_dot_mps - p1yd_dot_mps)
 
@@ -62,16 +64,16 @@ def paper_torque_per_accel(m_kg: float, h_m: float) -> float:
     return m_kg * h_m
 
 
-def standstill_drive_torque(u_mps2: float, delta_r_rad: float, torque_per_accel: float) -> float:
+def standstill_drive_torque(u_mps2, delta_r_rad, torque_per_accel: float):
     """tau_drive = (m_y,rear R_r L / L_f) u sin(delta_r), N m. Paper Eq. (tau_drive) and the one after it.
 
     sin(delta_r) = +-1 at delta_r = +-pi/2 sets the sign; a positive torque rolls
     the wheel forward along its heading, i.e. toward +y at delta_r = +pi/2.
     """
-    return torque_per_accel * u_mps2 * math.sin(delta_r_rad)
+    return torque_per_accel * u_mps2 * namespace(delta_r_rad).sin(delta_r_rad)
 
 
-def p1yd_feedforward(p1yd_m: float, omega_rps: float) -> float:
+def p1yd_feedforward(p1yd_m, omega_rps: float):
     """u_ff = omega^2 P1yd, m/s^2: the support acceleration that holds the mass at P1yd.
 
     Our addition to Eq. (u_DCM) (the protected controller): in
@@ -80,7 +82,7 @@ def p1yd_feedforward(p1yd_m: float, omega_rps: float) -> float:
     return omega_rps**2 * p1yd_m
 
 
-def support_feedback(v_support_mps: float, x_support_m: float, k_v_per_s: float, k_x_per_s2: float) -> float:
+def support_feedback(v_support_mps, x_support_m, k_v_per_s: float, k_x_per_s2: float):
     """u_s = K_s V_s + K_i X_s, m/s^2: our addition to Eq. (u_DCM) that brings the support to rest where it stood.
 
     Eq. (u_DCM) regulates P1y relative to the support but leaves the support's own velocity
@@ -96,7 +98,7 @@ def support_feedback(v_support_mps: float, x_support_m: float, k_v_per_s: float,
     return k_v_per_s * v_support_mps + k_x_per_s2 * x_support_m
 
 
-def standing_turn_support_velocity(yaw_rate_rps: float, l_f_m: float) -> float:
+def standing_turn_support_velocity(yaw_rate_rps, l_f_m: float):
     """V_s,ref = -r L_f, m/s: the support's sideways speed that turns the robot in place at yaw rate r (ours).
 
     At standstill the front wheel stands straight and the rear one sideways, so the robot can only
@@ -108,7 +110,7 @@ def standing_turn_support_velocity(yaw_rate_rps: float, l_f_m: float) -> float:
     return -yaw_rate_rps * l_f_m
 
 
-def spin_share(yaw_rate_rps: float, p1yd_m: float, v_ry_mps: float, spin_max_rps: float) -> float:
+def spin_share(yaw_rate_rps, p1yd_m, v_ry_mps, spin_max_rps: float):
     """How much of a standstill lean request gives way to the spin it drives, 0..1 (ours).
 
     In Eq. (state_eq) P1y = P1yd != 0 is held only by a support that keeps accelerating,
@@ -118,6 +120,7 @@ def spin_share(yaw_rate_rps: float, p1yd_m: float, v_ry_mps: float, spin_max_rps
     spun it to 2.8 rad/s and it fell. 0 below half of spin_max, 1 at it; 0 whenever the request
     brakes the spin rather than drives it (P1yd V_ry <= 0). spin_max 0 turns it off.
     """
-    if spin_max_rps <= 0.0 or p1yd_m * v_ry_mps <= 0.0:
-        return 0.0
-    return min(1.0, max(0.0, 2.0 * abs(yaw_rate_rps) / spin_max_rps - 1.0))
+    xp = namespace(yaw_rate_rps, p1yd_m, v_ry_mps)
+    if spin_max_rps <= 0.0:
+        return 0.0 * p1yd_m
+    return xp.where(p1yd_m * v_ry_mps <= 0.0, 0.0, xp.clip(2.0 * abs(yaw_rate_rps) / spin_max_rps - 1.0, 0.0, 1.0))

@@ -34,34 +34,34 @@ both accelerations vanish.
 
 from __future__ import annotations
 
-import math
+from control.arrays import namespace
 
 
 def vectoring(
-    a_x_mps2: float,
-    a_y_mps2: float,
-    wheel_speed_mps: float,
-    delta_r_rad: float,
-    goal_rad: float,
+    a_x_mps2,
+    a_y_mps2,
+    wheel_speed_mps,
+    delta_r_rad,
+    goal_rad,
     goal_gain_per_s: float,
     min_speed_mps: float,
     rate_limit_rps: float,
     m_x_r_kgm: float,
     m_y_r_kgm: float,
     lateral_authority_min: float,
-) -> tuple[float, float]:
-    """Return (wheel torque in N m, delta_r_dot in rad/s) for the wanted contact accelerations.
+) -> tuple:
+    """Return (wheel torque in N m, delta_r_dot in rad/s) for the wanted contact accelerations
+    (floats for one robot, arrays over a batch).
 
     m_x_r_kgm, m_y_r_kgm: effective forward and lateral masses times R_r (N m per m/s^2).
     lateral_authority_min: s_min of the module docstring.
     """
-    s, c = math.sin(delta_r_rad), math.cos(delta_r_rad)
-    lateral = s / max(s * s, lateral_authority_min * lateral_authority_min)
+    xp = namespace(delta_r_rad, a_x_mps2, a_y_mps2, wheel_speed_mps)
+    s, c = xp.sin(delta_r_rad), xp.cos(delta_r_rad)
+    lateral = s / xp.maximum(s * s, lateral_authority_min * lateral_authority_min)
     torque = c * m_x_r_kgm * a_x_mps2 + lateral * m_y_r_kgm * a_y_mps2
-    v = wheel_speed_mps
-    if abs(v) < min_speed_mps:
-        # Nearly still: take the forward direction. (Keeping the sign of a small backward
-        # creep would turn the wheel the wrong way and lock the start at delta_r = pi/2.)
-        v = min_speed_mps
+    # Nearly still: take the forward direction. (Keeping the sign of a small backward
+    # creep would turn the wheel the wrong way and lock the start at delta_r = pi/2.)
+    v = xp.where(abs(wheel_speed_mps) < min_speed_mps, min_speed_mps, wheel_speed_mps)
     rate = (-s * a_x_mps2 + c * a_y_mps2) / v + goal_gain_per_s * (goal_rad - delta_r_rad)
-    return torque, max(-rate_limit_rps, min(rate_limit_rps, rate))
+    return torque, xp.clip(rate, -rate_limit_rps, rate_limit_rps)

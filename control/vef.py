@@ -30,15 +30,17 @@ from __future__ import annotations
 
 import dataclasses
 
+from control.arrays import namespace
 
-def v_by_model_dot(omega_rps: float, p1y_m: float, p1yd_m: float, v_ox_mps: float, l_m: float, v_ry_mps: float) -> float:
+
+def v_by_model_dot(omega_rps: float, p1y_m, p1yd_m, v_ox_mps, l_m: float, v_ry_mps):
     """V_by_model_dot = omega^2 (P1y - P1yd) + (V_ox/L) V_ry, m/s^2 (after Eq. (V_by_DOB))."""
     return omega_rps**2 * (p1y_m - p1yd_m) + (v_ox_mps / l_m) * v_ry_mps
 
 
 @dataclasses.dataclass
 class VirtualExternalForce:
-    """State of the VEF loop. Call reset() on entering locomotion."""
+    """State of the VEF loop (floats for one robot, arrays over a batch). Call reset() on entering locomotion."""
 
     k_dob_per_s: float
     k_vef_per_s: float
@@ -46,20 +48,25 @@ class VirtualExternalForce:
     v_byd_mps: float = 0.0
     v_by_dob_mps2: float = 0.0
 
-    def reset(self, v_by_mps: float) -> None:
-        """Start with no disturbance estimate and no desired lateral velocity."""
-        self.z = self.k_dob_per_s * v_by_mps
-        self.v_by_dob_mps2 = 0.0
-        self.v_byd_mps = 0.0
+    def reset(self, v_by_mps, which=True) -> None:
+        """Start with no disturbance estimate and no desired lateral velocity (the robots in `which`)."""
+        xp = namespace(v_by_mps, which)
+        self.z = xp.where(which, self.k_dob_per_s * v_by_mps, self.z)
+        self.v_by_dob_mps2 = xp.where(which, 0.0, self.v_by_dob_mps2)
+        self.v_byd_mps = xp.where(which, 0.0, self.v_byd_mps)
 
-    def step(self, v_by_mps: float, model_dot_mps2: float, dt_s: float) -> float:
-        """Advance by dt (semi-implicit Euler) and return V_byd, m/s. Paper Eq. (V_by_DOB)."""
+    def step(self, v_by_mps, model_dot_mps2, dt_s: float, which=True):
+        """Advance by dt (semi-implicit Euler) and return V_byd, m/s. Paper Eq. (V_by_DOB).
+        Only the robots in `which` advance."""
+        xp = namespace(v_by_mps, which)
         k = self.k_dob_per_s
-        self.v_by_dob_mps2 = self.z - k * v_by_mps
-        z_dot = -k * self.v_by_dob_mps2 + k * model_dot_mps2
-        self.z += z_dot * dt_s
-        self.v_by_dob_mps2 = self.z - k * v_by_mps
-        d_hat = -self.v_by_dob_mps2
+        dob = self.z - k * v_by_mps
+        z_dot = -k * dob + k * model_dot_mps2
+        z = self.z + z_dot * dt_s
+        dob = z - k * v_by_mps
+        d_hat = -dob
         v_byd_dot = d_hat - self.k_vef_per_s * self.v_byd_mps
-        self.v_byd_mps += v_byd_dot * dt_s
+        self.z = xp.where(which, z, self.z)
+        self.v_by_dob_mps2 = xp.where(which, dob, self.v_by_dob_mps2)
+        self.v_byd_mps = xp.where(which, self.v_byd_mps + v_byd_dot * dt_s, self.v_byd_mps)
         return self.v_byd_mps

@@ -58,3 +58,60 @@ def test_a_small_batch_is_stepped_on_one_thread_and_bad_shapes_are_refused():
         assert all(d.time == pytest.approx(3 * m.opt.timestep) for m, d in zip(models, batch.datas))
     with pytest.raises(ValueError, match="3 models but 1 data"):
         PlantBatch(models, datas=[mujoco.MjData(models[0])])
+
+
+def _ride_alone_and_in_a_batch(kwargs: list, seconds: float, drive) -> tuple:
+    """The same twins ridden alone (each its own controller, in floats) and as one TwinBatch (one
+    controller over a robot axis), with the same inputs: drive(twin, i, tick) sets them. Returns
+    both and the modes each robot went through alone."""
+    from twin import Twin
+    from twin.batch import TwinBatch
+
+    alone = [Twin(**k) for k in kwargs]
+    batch = TwinBatch([Twin(**k) for k in kwargs])
+    modes = [set() for _ in kwargs]
+    for tick in range(int(round(seconds / 0.01))):
+        for i, (a, b) in enumerate(zip(alone, batch.twins)):
+            drive(a, i, tick)
+            drive(b, i, tick)
+            a.step(0.01)
+            modes[i].add(a.controller.mode)
+        batch.step(0.01)
+    return alone, batch, modes
+
+
+def _same_bits(alone, batch) -> bool:
+    return all(a.data.qpos.tobytes() == b.data.qpos.tobytes() and a.data.qvel.tobytes() == b.data.qvel.tobytes()
+               and a.data.ctrl.tobytes() == b.data.ctrl.tobytes() for a, b in zip(alone, batch.twins))
+
+
+def test_riders_in_a_batch_ride_as_they_ride_alone_bit_for_bit():
+    """Four riders of different masses and CoG heights, one on a 2 deg cross slope, starting, riding,
+    turning and leaning at random for 8 s: every plant's state in the batch is the state it has alone
+    (the batch's controller over a robot axis in arrays, each lone one in floats)."""
+    kwargs = [dict(seed=10 + i, rider_mass_kg=50.0 + 18.0 * i, cog_height_offset_m=0.02 * (i - 1.5),
+                   **({"terrain": "cross_slope", "terrain_angle_rad": 0.035} if i == 0 else {})) for i in range(4)]
+    rng = np.random.default_rng(4)
+    inputs = [[(float(rng.uniform(-0.1, 0.1)), float(rng.uniform(0.3, 1.0)), float(rng.uniform(-1.0, 1.0))) if i else (0.0, 0.8, 0.0)
+               for i in range(4)] for _ in range(16)]  # on the slope: a steady start
+    alone, batch, modes = _ride_alone_and_in_a_batch(kwargs, 8.0, lambda tw, i, tick: tw.set_rider(*inputs[tick // 50][i]))
+    # Three started and rode; the one on the slope starts and gives way to its spin (twin.Twin alone does the same).
+    assert all({"transition", "locomotion"} <= m for m in modes[1:]) and {"transition", "standstill"} <= modes[0], modes
+    assert _same_bits(alone, batch)
+
+
+def test_riderless_robots_on_the_remote_and_a_fall_in_a_batch_equal_each_robot_alone():
+    """Three riderless robots on the wireless controller (lean, throttle, steer), one of them pushed
+    over: the fallen robot leaves its laws, the others ride on, and each is bit for bit itself alone."""
+    kwargs = [dict(rider=False, seed=20 + i) for i in range(3)]
+
+    def drive(tw, i, tick):
+        if tick == 0:
+            tw.set_remote(p1yd_m=0.01 * (i - 1), throttle=0.5 + 0.2 * i, steer=0.5 * (1 - i), enabled=True)
+        if i == 2 and tick == 300:
+            tw.backend.push((0.0, 2500.0, 0.0), until_s=tw.time_s + 0.3)
+
+    alone, batch, modes = _ride_alone_and_in_a_batch(kwargs, 6.0, drive)
+    assert all("locomotion" in m for m in modes), modes
+    assert alone[2].controller.mode == "fallen" and {a.controller.mode for a in alone[:2]} == {"locomotion"}
+    assert _same_bits(alone, batch)

@@ -42,7 +42,7 @@ def brake_in_a_turn_then_crawl(rider_kg: float, clamp_drive: bool, monkeypatch) 
     """1 m/s, then a full brake with full steer right and a lean for 1 s, then on at a crawl, steer held."""
     if not clamp_drive:
         lim = 200.0
-        monkeypatch.setattr(Controller, "_with_clamp_drive", lambda self, tau, u, e: max(-lim, min(lim, tau)))
+        monkeypatch.setattr(Controller, "_with_clamp_drive", lambda self, tau, u, e, which=True: max(-lim, min(lim, tau)))
     tw = Twin(rider_mass_kg=rider_kg, seed=0)
     s = tw.step(0.01)
     peak, clamp_ticks = 0.0, 0

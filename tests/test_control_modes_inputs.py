@@ -12,7 +12,7 @@ import pytest
 
 from control import inputs
 from control.config import DriveConfig, ModeConfig
-from control.mode import LOCOMOTION, STANDSTILL, SUPPORT, TRANSITION, ModeMachine
+from control.mode import DIRECTIONS, FEET, LEAN, LOCOMOTION, ModeMachine, NO_WAIT, SPIN, STANDSTILL, START, STOP, SUPPORT, TRANSITION
 
 pytestmark = pytest.mark.sim  # simulation only: `make test` runs these files in parallel (Makefile)
 
@@ -23,7 +23,7 @@ HALF_PI = math.pi / 2
 def test_standstill_to_locomotion_goes_through_the_transition():
     m = ModeMachine(ModeConfig())
     assert m.update(False, 0.0, HALF_PI) == STANDSTILL
-    assert m.update(True, 0.0, HALF_PI) == TRANSITION and m.direction == "start"
+    assert m.update(True, 0.0, HALF_PI) == TRANSITION and m.direction == START
     assert m.update(True, 0.1, 0.3) == TRANSITION  # too slow yet
     assert m.update(True, 0.4, 0.3) == LOCOMOTION
 
@@ -43,7 +43,7 @@ def test_locomotion_back_to_standstill_when_stopped_without_drive():
     m.update(True, 0.5, 0.2)
     assert m.mode == LOCOMOTION
     assert m.update(False, 1.0, 0.0) == LOCOMOTION  # coasting fast: stay
-    assert m.update(False, 0.1, -0.05) == TRANSITION and m.direction == "stop"
+    assert m.update(False, 0.1, -0.05) == TRANSITION and m.direction == STOP
     assert m.update(False, 0.0, -1.0) == TRANSITION
     assert m.update(False, 0.0, -HALF_PI + 0.01) == STANDSTILL
 
@@ -53,7 +53,7 @@ def test_standstill_side_is_where_the_wheel_arrives():
     m.update(True, 0.0, HALF_PI)
     m.update(True, 0.5, 0.2)
     m.update(False, 0.1, 0.0)
-    assert m.mode == TRANSITION and m.direction == "stop"
+    assert m.mode == TRANSITION and m.direction == STOP
     assert m.standstill_goal(-0.3) == -HALF_PI and m.standstill_goal(0.3) == HALF_PI
     m.update(False, 0.0, -HALF_PI + 0.01)
     assert m.mode == STANDSTILL and m.standstill_sign == -1.0
@@ -163,22 +163,22 @@ def _in_locomotion() -> ModeMachine:
 def test_going_again_during_a_stop_waits_for_an_upright_still_robot_as_a_start_from_standstill():
     m = _in_locomotion()
     m.update(False, 0.1, 0.3)
-    assert m.mode == TRANSITION and m.direction == "stop"
-    assert m.update(True, 0.05, 0.8, upright=False) == TRANSITION and m.direction == "stop" and m.start_wait == "lean"
-    assert m.update(True, 0.0, 1.0, still=False) == TRANSITION and m.direction == "stop" and m.start_wait == "spin"
+    assert m.mode == TRANSITION and m.direction == STOP
+    assert m.update(True, 0.05, 0.8, upright=False) == TRANSITION and m.direction == STOP and m.start_wait == LEAN
+    assert m.update(True, 0.0, 1.0, still=False) == TRANSITION and m.direction == STOP and m.start_wait == SPIN
     # The stop ends in standstill while its start waits, and the start goes from there once upright.
     assert m.update(True, 0.0, HALF_PI - 0.01, upright=False) == STANDSTILL
-    assert m.update(True, 0.0, HALF_PI, upright=False) == STANDSTILL and m.start_wait == "lean"
-    assert m.update(True, 0.0, HALF_PI) == TRANSITION and m.direction == "start" and m.start_wait is None
+    assert m.update(True, 0.0, HALF_PI, upright=False) == STANDSTILL and m.start_wait == LEAN
+    assert m.update(True, 0.0, HALF_PI) == TRANSITION and m.direction == START and m.start_wait == NO_WAIT
 
 
 def test_going_again_during_a_stop_upright_and_still_starts_at_once():
     m = _in_locomotion()
     m.update(False, 0.1, 0.3)
-    assert m.update(True, 0.05, 0.8) == TRANSITION and m.direction == "start"
+    assert m.update(True, 0.05, 0.8) == TRANSITION and m.direction == START
 
 
-@pytest.mark.parametrize("upright,still,direction", [(True, True, "start"), (False, True, "stop"), (True, False, "stop")])
+@pytest.mark.parametrize("upright,still,direction", [(True, True, START), (False, True, STOP), (True, False, STOP)])
 def test_a_stall_in_locomotion_is_a_start_only_upright_and_still(upright, still, direction):
     m = _in_locomotion()
     assert m.update(True, 0.05, 0.85, upright=upright, still=still) == TRANSITION and m.direction == direction

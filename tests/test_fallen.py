@@ -10,6 +10,8 @@ import mujoco
 import numpy as np
 import pytest
 
+from control.limbs import JOINTS
+
 from twin import Twin
 
 pytestmark = pytest.mark.sim  # simulation only: `make test` runs these files in parallel (Makefile)
@@ -43,7 +45,7 @@ def test_fallen_stays_fallen_drive_off_steering_neutral_limbs_at_rest():
     tw = Twin(seed=0)
     push_over(tw)
     tw.drain_events()
-    rest = dict(tw.controller._rest_targets)
+    rest = dict(zip(JOINTS, tw.controller.limbs.rest_targets()))
     for _ in range(300):  # the rider keeps pulling the throttle and steering: nothing moves
         tw.set_rider(throttle=1.0, steer=1.0)
         s = tw.step(0.01)

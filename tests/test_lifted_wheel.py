@@ -70,7 +70,7 @@ def test_a_lifted_rear_wheel_does_not_flip_the_mode_every_tick(margin, most_chan
         c.step(_sensors(0.16, -0.6, wheel, 1.0), RemoteCommand(), DT_S)
         changes += c.mode != last
         last = c.mode
-    assert c.mode in (LOCOMOTION, TRANSITION)
+    assert c.modes.mode in (LOCOMOTION, TRANSITION)
     if most_changes is None:
         assert changes > 50  # the chatter of a mode machine on the raw speed
     else:

@@ -12,7 +12,7 @@ import dataclasses
 import pytest
 
 from control.config import ControlConfig
-from control.mode import HALF_PI, LOCOMOTION, STANDSTILL, TRANSITION, ModeMachine
+from control.mode import DIRECTIONS, FEET, HALF_PI, LEAN, LOCOMOTION, ModeMachine, NO_WAIT, SPIN, STANDSTILL, START, STOP, TRANSITION
 from twin.campaign.profiles import speed_holder_throttle
 from twin.scenarios.library import SpeedRider
 from twin.scenarios.recorder import Recorder
@@ -28,7 +28,7 @@ AT_1X = dataclasses.replace(TURNED, mode=dataclasses.replace(TURNED.mode, start_
 
 def _starting(c) -> ModeMachine:
     m = ModeMachine(c)
-    assert m.update(True, 0.0, HALF_PI) == TRANSITION and m.direction == "start"
+    assert m.update(True, 0.0, HALF_PI) == TRANSITION and m.direction == START
     return m
 
 
@@ -37,9 +37,9 @@ def test_a_start_whose_body_stops_being_upright_or_still_before_the_wheel_has_tu
     c = TURNED.mode
     m = _starting(c)
     m.update(True, 0.05, 1.0, upright=upright, still=still, settled=False)
-    assert m.mode == TRANSITION and m.direction == "stop"
+    assert m.mode == TRANSITION and m.direction == STOP
     assert m.update(True, 0.0, HALF_PI, upright=upright, still=still) == STANDSTILL
-    assert m.start_wait == ("lean" if not upright else "spin")  # ... and waits there, saying why
+    assert m.start_wait == (LEAN if not upright else SPIN)  # ... and waits there, saying why
 
 
 def test_a_start_whose_body_leaves_the_waits_bounds_but_stays_within_the_aborts_wider_ones_goes_on():
@@ -47,7 +47,7 @@ def test_a_start_whose_body_leaves_the_waits_bounds_but_stays_within_the_aborts_
     assert c.start_abort_margin > 1.0
     m = _starting(c)
     m.update(True, 0.05, 1.0, upright=False, still=False, settled=True)
-    assert m.mode == TRANSITION and m.direction == "start"
+    assert m.mode == TRANSITION and m.direction == START
 
 
 def _start_directions(tw: Twin, rider, until_s: float) -> tuple[list[str], float]:
@@ -58,8 +58,8 @@ def _start_directions(tw: Twin, rider, until_s: float) -> tuple[list[str], float
     while st["mode"] != LOCOMOTION and st["t"] < until_s:
         rider(st)
         st = tw.step(0.01)
-        if st["mode"] == TRANSITION and tw.controller.modes.direction not in directions[-1:]:
-            directions.append(tw.controller.modes.direction)
+        if st["mode"] == "transition" and DIRECTIONS[tw.controller.modes.direction] not in directions[-1:]:
+            directions.append(DIRECTIONS[tw.controller.modes.direction])
     return directions, st["t"]
 
 
@@ -95,7 +95,7 @@ def test_on_the_cant_a_start_goes_at_once_where_the_waits_own_bounds_sent_it_bac
     the wait's own bounds its start went back twice and went only 2.2 s
     later, while the robot turned on (1.0 rad instead of 0.5 at 1.5 m/s; the cant run then
     crossed the slope 57 deg off its fall line). At twice them, it goes at once."""
-    assert _cant_start(TURNED) == (["start"], LOCOMOTION)
+    assert _cant_start(TURNED) == (["start"], "locomotion")
     assert _cant_start(AT_1X)[0][:3] == ["start", "stop", "start"]
 
 
@@ -103,7 +103,7 @@ def test_once_the_wheel_has_turned_the_start_goes_on_whatever_the_body_does():
     c = TURNED.mode
     m = _starting(c)
     m.update(True, 0.1, c.locomotion_on_steer_rad - 0.01, upright=False, still=False)
-    assert m.mode == TRANSITION and m.direction == "start"
+    assert m.mode == TRANSITION and m.direction == START
     assert m.update(True, c.locomotion_on_speed_mps, 0.5, upright=False, still=False) == LOCOMOTION
 
 

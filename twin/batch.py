@@ -79,3 +79,105 @@ class PlantBatch:
 
     def __exit__(self, *exc) -> None:
         self.close()
+
+
+def stack_sensors(readings: list) -> "Sensors":
+    """N robots' sensor readings as one batch reading (arrays with a leading robot axis)."""
+    from control.controller import Sensors
+
+    first = readings[0]
+    joints = {name: np.array([r.joint_pos_rad[name] for r in readings]) for name in first.joint_pos_rad}
+    accel = None if first.imu_accel_mps2 is None else np.array([r.imu_accel_mps2 for r in readings], dtype=float)
+    col = lambda name: np.array([getattr(r, name) for r in readings], dtype=float)  # noqa: E731
+    return Sensors(np.array([r.imu_quat_wxyz for r in readings], dtype=float), np.array([r.imu_gyro_rps for r in readings], dtype=float),
+                   col("front_steer_rad"), col("rear_steer_rad"), col("rear_wheel_rps"), joints, col("grip_steer"), col("grip_pull"), accel)
+
+
+def stack_remotes(remotes: list) -> "RemoteCommand":
+    from control.controller import RemoteCommand
+
+    return RemoteCommand(np.array([r.p1yd_m for r in remotes], dtype=float), np.array([r.throttle for r in remotes], dtype=float),
+                         np.array([r.steer for r in remotes], dtype=float), np.array([r.enabled for r in remotes], dtype=bool))
+
+
+def split_commands(cmd, n: int) -> list:
+    """A batch's commands as N robots' (floats)."""
+    from control.controller import Commands
+
+    joints = {name: np.asarray(v, dtype=float) for name, v in cmd.joint_targets_rad.items()}
+    f, r, t = (np.broadcast_to(np.asarray(x, dtype=float), (n,)) for x in (cmd.front_steer_rad, cmd.rear_steer_rad, cmd.rear_wheel_torque_nm))
+    return [Commands(float(f[i]), float(r[i]), float(t[i]), {name: float(v[i]) for name, v in joints.items()}) for i in range(n)]
+
+
+class TwinBatch:
+    """N twins (twin.Twin, each its own plant, sensors and rider inputs) whose controllers are one
+    controller over a robot axis (control/controller.py with n = N): what a campaign rides many
+    rides with. Each twin keeps its own state dict and events; `step` advances them all together.
+
+    The twins must share the controller's configuration and nominal geometry (the same rider flag
+    and believed rider mass): one batch is one profile of a campaign.
+    """
+
+    def __init__(self, twins: list) -> None:
+        from control.controller import Controller
+
+        self.twins = list(twins)
+        first = self.twins[0]
+        for tw in self.twins:
+            if tw.plant != "inprocess":
+                raise ValueError("a batch steps in-process plants")
+            if (tw.control_config, tw.geometry, tw.control_decimation, tw.physics_dt_s) != (
+                    first.control_config, first.geometry, first.control_decimation, first.physics_dt_s):
+                raise ValueError("the twins of a batch must share the controller's configuration, geometry and rates")
+        self.n = len(self.twins)
+        self.controller = Controller(first.geometry, first.control_config, rider_present=np.array([t.rider_present for t in self.twins]), n=self.n)
+        self.reset()
+
+    def __len__(self) -> int:
+        return self.n
+
+    def reset(self) -> None:
+        """Every twin to standstill (twin.Twin.reset), the batch controller with them."""
+        for tw in self.twins:
+            tw.backend.reset(1.0)
+            tw.rider_input, tw.remote, tw.support_requested, tw.seq, tw._tick, tw.events = type(tw.rider_input)(), type(tw.remote)(), False, 0, 0, []
+        measured = [tw.backend.measure() for tw in self.twins]
+        joints = {name: np.array([m.joint_pos_rad[name] for m in measured]) for name in measured[0].joint_pos_rad}
+        self.controller.reset(joint_pos_rad=joints)
+        # As twin.Twin.reset: a first tick on a fresh reading (the IK's pose was the one before).
+        now = stack_sensors([tw.backend.measure() for tw in self.twins])
+        self._apply(self.controller.step(now, self._remotes(), self.twins[0].physics_dt_s, self._support()), steps=0)
+
+    def _remotes(self):
+        return stack_remotes([tw.remote for tw in self.twins])
+
+    def _support(self) -> np.ndarray:
+        return np.array([tw.support_requested for tw in self.twins])
+
+    def _apply(self, cmd, steps: int, measure_after: bool = False) -> None:
+        for tw, c in zip(self.twins, split_commands(cmd, self.n)):
+            tw.backend.apply(c, steps=steps, measure_after=measure_after)
+
+    def step(self, duration_s: float = 0.01) -> None:
+        """Advance every twin by duration_s (whole physics steps), as twin.Twin.step does alone."""
+        first = self.twins[0]
+        n = int(round(duration_s / first.physics_dt_s))
+        dec = first.control_decimation
+        while n > 0:
+            k = min(n, dec - first._tick % dec)
+            cmd = None
+            if first._tick % dec == 0:
+                cmd = self.controller.step(stack_sensors([tw.backend.measure() for tw in self.twins]), self._remotes(),
+                                           first.control_dt_s, self._support())
+            n -= k
+            for tw in self.twins:
+                tw._tick += k
+            after = n > 0 and first._tick % dec == 0
+            if cmd is None:
+                for tw in self.twins:
+                    tw.backend.apply(None, steps=k, measure_after=after)
+            else:
+                self._apply(cmd, k, after)
+        for tw in self.twins:
+            tw.events.extend(tw.backend.drain_events())
+            tw.seq += 1
