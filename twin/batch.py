@@ -130,6 +130,8 @@ class TwinBatch:
                     first.control_config, first.geometry, first.control_decimation, first.physics_dt_s):
                 raise ValueError("the twins of a batch must share the controller's configuration, geometry and rates")
         self.n = len(self.twins)
+        self.retired = np.zeros(self.n, dtype=bool)  # rides that have ended: their plants stand still
+        self._last_readings: list = [None] * self.n
         self.controller = Controller(first.geometry, first.control_config, rider_present=np.array([t.rider_present for t in self.twins]), n=self.n)
         self.reset()
 
@@ -148,6 +150,24 @@ class TwinBatch:
         now = stack_sensors([tw.backend.measure() for tw in self.twins])
         self._apply(self.controller.step(now, self._remotes(), self.twins[0].physics_dt_s, self._support()), steps=0)
 
+    def retire(self, i: int) -> None:
+        """Twin i's ride is over: its plant is no longer stepped (the others' results do not change)."""
+        self.retired[i] = True
+
+    def mode(self, i: int) -> str:
+        """Twin i's mode, by name."""
+        from control.mode import MODES
+
+        return MODES[int(self.controller.modes.mode[i])]
+
+    def _measure(self) -> list:
+        out = []
+        for i, tw in enumerate(self.twins):
+            if not self.retired[i] or self._last_readings[i] is None:
+                self._last_readings[i] = tw.backend.measure()
+            out.append(self._last_readings[i])
+        return out
+
     def _remotes(self):
         return stack_remotes([tw.remote for tw in self.twins])
 
@@ -155,8 +175,9 @@ class TwinBatch:
         return np.array([tw.support_requested for tw in self.twins])
 
     def _apply(self, cmd, steps: int, measure_after: bool = False) -> None:
-        for tw, c in zip(self.twins, split_commands(cmd, self.n)):
-            tw.backend.apply(c, steps=steps, measure_after=measure_after)
+        for i, (tw, c) in enumerate(zip(self.twins, split_commands(cmd, self.n))):
+            if not self.retired[i]:
+                tw.backend.apply(c, steps=steps, measure_after=measure_after)
 
     def step(self, duration_s: float = 0.01) -> None:
         """Advance every twin by duration_s (whole physics steps), as twin.Twin.step does alone."""
@@ -167,17 +188,18 @@ class TwinBatch:
             k = min(n, dec - first._tick % dec)
             cmd = None
             if first._tick % dec == 0:
-                cmd = self.controller.step(stack_sensors([tw.backend.measure() for tw in self.twins]), self._remotes(),
-                                           first.control_dt_s, self._support())
+                cmd = self.controller.step(stack_sensors(self._measure()), self._remotes(), first.control_dt_s, self._support())
             n -= k
             for tw in self.twins:
                 tw._tick += k
             after = n > 0 and first._tick % dec == 0
             if cmd is None:
-                for tw in self.twins:
-                    tw.backend.apply(None, steps=k, measure_after=after)
+                for i, tw in enumerate(self.twins):
+                    if not self.retired[i]:
+                        tw.backend.apply(None, steps=k, measure_after=after)
             else:
                 self._apply(cmd, k, after)
-        for tw in self.twins:
-            tw.events.extend(tw.backend.drain_events())
-            tw.seq += 1
+        for i, tw in enumerate(self.twins):
+            if not self.retired[i]:
+                tw.events.extend(tw.backend.drain_events())
+                tw.seq += 1

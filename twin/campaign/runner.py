@@ -3,8 +3,10 @@
     from twin.campaign import run_campaign
     summary = run_campaign(["cautious", "newcomer"], rides=200, seconds=60, workers=None, out="campaign")
 
-Rides run in worker processes (all cores by default; multiprocessing, no sockets) or
-on a running Ray cluster (`ray_address="auto"` or an address; the optional `cluster` extra).
+Rides run in batches (twin.campaign.ride.run_rides: the rides of one profile on one controller
+over a robot axis, each ride's record the one it has alone) in worker processes (all cores by
+default; multiprocessing, no sockets) or on a running Ray cluster (`ray_address="auto"` or an
+address; the optional `cluster` extra), one batch per task.
 """
 
 from __future__ import annotations
@@ -21,16 +23,28 @@ import numpy as np
 
 from control.config import CONTROLLERS, LOCOMOTION_LAWS
 from twin.campaign.profiles import PROFILES
-from twin.campaign.ride import ride_seed, run_ride
+from twin.campaign.ride import ride_seed, run_rides
 
 FAILING_DIR = "failing"
+BATCH_RIDES = 64  # rides per batch at most: past about this a robot's share of the batch's cost stops falling (docs/PERFORMANCE.md)
 
 
-def _ride_job(job: tuple) -> dict:
-    profile, index, seed, seconds, vary, law, limits, controller = job
-    rec = run_ride(profile, seed, seconds, vary=vary, law=law, actuator_limits=limits, controller=controller)
-    rec["index"] = index
-    return rec
+def _batch_job(job: tuple) -> list:
+    rides, seconds, vary, law, limits, controller = job  # rides: [(profile, index, seed), ...] of one profile
+    records = run_rides([(p, seed) for p, _, seed in rides], seconds, vary=vary, law=law, actuator_limits=limits, controller=controller)
+    for (_, index, _), rec in zip(rides, records):
+        rec["index"] = index
+    return records
+
+
+def batches(profiles, rides: int, seed: int, batch_rides: int = BATCH_RIDES) -> list:
+    """Each profile's rides split evenly into batches of at most batch_rides: [[(profile, index, seed), ...], ...]."""
+    out = []
+    for p in profiles:
+        k = math.ceil(rides / batch_rides)
+        bounds = [round(j * rides / k) for j in range(k + 1)]
+        out += [[(p, i, ride_seed(p, i, seed)) for i in range(lo, hi)] for lo, hi in zip(bounds, bounds[1:])]
+    return out
 
 
 def _progress(done: int, total: int, t0: float, stream=sys.stderr) -> None:
@@ -46,19 +60,24 @@ def _progress(done: int, total: int, t0: float, stream=sys.stderr) -> None:
 
 
 def _run_local(jobs: list, workers: int, progress: bool):
-    t0 = time.monotonic()
+    t0, done, total = time.monotonic(), 0, sum(len(j[0]) for j in jobs)
     if workers == 1:
-        for i, job in enumerate(jobs):
-            yield _ride_job(job)
+        results = map(_batch_job, jobs)
+        pool = None
+    else:
+        # "spawn": a clean interpreter per worker (no forked MuJoCo or Zenoh state).
+        pool = multiprocessing.get_context("spawn").Pool(workers)
+        results = pool.imap_unordered(_batch_job, jobs)
+    try:
+        for records in results:
+            yield from records
+            done += len(records)
             if progress:
-                _progress(i + 1, len(jobs), t0)
-        return
-    # "spawn": a clean interpreter per worker (no forked MuJoCo or Zenoh state).
-    with multiprocessing.get_context("spawn").Pool(workers) as pool:
-        for i, rec in enumerate(pool.imap_unordered(_ride_job, jobs)):
-            yield rec
-            if progress:
-                _progress(i + 1, len(jobs), t0)
+                _progress(done, total, t0)
+    finally:
+        if pool is not None:
+            pool.close()
+            pool.join()
 
 
 def _run_ray(jobs: list, address: str, progress: bool):
@@ -72,16 +91,17 @@ def _run_ray(jobs: list, address: str, progress: bool):
         # Ray 2.61 listens on all interfaces whatever node address it is given.
         ray.init(address=address, include_dashboard=False, log_to_driver=False, configure_logging=False)
     try:
-        remote = ray.remote(_ride_job)
+        remote = ray.remote(_batch_job)
         pending = [remote.remote(job) for job in jobs]
-        t0, done = time.monotonic(), 0
+        t0, done, total = time.monotonic(), 0, sum(len(j[0]) for j in jobs)
         while pending:
             ready, pending = ray.wait(pending, num_returns=1)
             for ref in ready:
-                done += 1
-                yield ray.get(ref)
+                records = ray.get(ref)
+                done += len(records)
+                yield from records
                 if progress:
-                    _progress(done, len(jobs), t0)
+                    _progress(done, total, t0)
     finally:
         if started_here:
             ray.shutdown()
@@ -147,7 +167,7 @@ def run_campaign(profiles, rides: int = 200, seconds: float = 60.0, workers: int
         raise ValueError(f"workers must be >= 1, got {workers}")
     out = Path(out)
     (out / FAILING_DIR).mkdir(parents=True, exist_ok=True)
-    jobs = [(p, i, ride_seed(p, i, seed), float(seconds), vary, law, bool(actuator_limits), controller) for p in profiles for i in range(rides)]
+    jobs = [(group, float(seconds), vary, law, bool(actuator_limits), controller) for group in batches(profiles, rides, seed)]
     t0 = time.monotonic()
     gen = _run_ray(jobs, ray_address, progress) if ray_address else _run_local(jobs, workers, progress)
     records = []
