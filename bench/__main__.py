@@ -6,7 +6,7 @@ import argparse
 import importlib
 import sys
 
-ALL = ("loop", "latency", "load", "memory", "campaign", "flood", "recording", "plant", "physics")
+ALL = ("loop", "latency", "load", "memory", "campaign", "batch", "flood", "recording", "plant", "physics")
 
 
 def main(argv: list[str] | None = None) -> int:

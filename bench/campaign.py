@@ -1,33 +1,62 @@
-"""Campaign throughput: simulated seconds per wall second with all workers against one, in one run.
+"""Campaign throughput against the physics floor, in one run.
 
-The same rides (cautious and stop_and_go profiles, nominal plant) run first on one worker,
-then on all cores; the ratio is the parallel speed-up (ideal: the core count).
+The same rides (aggressive and riderless, varied plants as the campaign varies them) run on all
+cores twice: in batches, as `twin-campaign run` rides them (one batch per worker task), and one
+ride per task, as rides ran before batches. The floor is the wall time those rides' own `mj_step`
+calls took inside the batched run, on the same processes (MujocoBackend.physics_s), divided over
+the workers: what the campaign would take if the controller, the sensors and the plumbing cost
+nothing. Reported: simulated seconds per wall second each way, the floor's, and their ratios.
 """
 
 from __future__ import annotations
 
+import multiprocessing
 import os
-import tempfile
+import time
 
 from bench.common import write
-from twin.campaign import run_campaign
+from twin.campaign.ride import ride_seed, run_ride, run_rides
+from twin.campaign.runner import batches
+
+PROFILES = ("aggressive", "riderless")
+
+
+def _batch(job: tuple) -> tuple:
+    group, seconds = job
+    stats: dict = {}
+    records = run_rides([(p, s) for p, _, s in group], seconds, stats=stats)
+    return sum(r["seconds"] for r in records), stats["physics_s"]
+
+
+def _alone(job: tuple) -> float:
+    profile, seed, seconds = job
+    return run_ride(profile, seed, seconds)["seconds"]
 
 
 def run(short: bool = False) -> dict:
-    rides, seconds = (2, 4.0) if short else (8, 30.0)
+    rides, seconds = (4, 3.0) if short else (64, 20.0)
     cores = os.cpu_count() or 1
-    profiles = ["cautious", "stop_and_go"]
-    out = {}
-    with tempfile.TemporaryDirectory() as tmp:
-        for label, workers in (("one_worker", 1), ("all_workers", cores)):
-            s = run_campaign(profiles, rides=rides, seconds=seconds, workers=workers, out=os.path.join(tmp, label),
-                             vary=False, progress=False, report=False)
-            out[label] = {"workers": workers, "simulated_s": s["simulated_s"], "wall_s": s["wall_s"],
-                          "sim_s_per_wall_s": s["sim_s_per_wall_s"]}
+    groups = batches(PROFILES, rides, seed=0)
+    with multiprocessing.get_context("spawn").Pool(cores) as pool:
+        pool.map(_alone, [(PROFILES[0], ride_seed(PROFILES[0], 0, 0), 0.5)] * cores)  # warm the workers up
+        t0 = time.perf_counter()
+        done = pool.map(_batch, [(g, seconds) for g in groups], chunksize=1)
+        batched_wall = time.perf_counter() - t0
+        t0 = time.perf_counter()
+        alone = pool.map(_alone, [(p, s, seconds) for g in groups for p, _, s in g], chunksize=1)
+        alone_wall = time.perf_counter() - t0
+    sim_s = sum(d[0] for d in done)
+    floor_wall = sum(d[1] for d in done) / cores
     res = {
-        "rides": rides * len(profiles), "seconds_per_ride": seconds, "cores": cores, **out,
-        "speedup_all_over_one": out["all_workers"]["sim_s_per_wall_s"] / out["one_worker"]["sim_s_per_wall_s"],
+        "rides": rides * len(PROFILES), "seconds_per_ride": seconds, "cores": cores, "batches": [len(g) for g in groups],
+        "simulated_s": round(sim_s, 2), "simulated_s_alone": round(sum(alone), 2),
+        "batched": {"wall_s": round(batched_wall, 2), "sim_s_per_wall_s": round(sim_s / batched_wall, 2)},
+        "alone": {"wall_s": round(alone_wall, 2), "sim_s_per_wall_s": round(sum(alone) / alone_wall, 2)},
+        "physics_floor": {"wall_s": round(floor_wall, 2), "sim_s_per_wall_s": round(sim_s / floor_wall, 2)},
     }
+    res["batched_over_floor"] = round(res["batched"]["sim_s_per_wall_s"] / res["physics_floor"]["sim_s_per_wall_s"], 3)
+    res["alone_over_floor"] = round(res["alone"]["sim_s_per_wall_s"] / res["physics_floor"]["sim_s_per_wall_s"], 3)
+    res["batched_over_alone"] = round(res["batched"]["sim_s_per_wall_s"] / res["alone"]["sim_s_per_wall_s"], 3)
     write("campaign", res)
     return res
 

@@ -405,6 +405,8 @@ class Governor:
         if which is True:  # every robot (a lone robot's case): no masks to apply
             self._tilt[:] = road_tilt_rad  # used from the next decision on
             self._since_s += dt_s
+            if self.lone and self._since_s[0] + 1e-9 < self.cfg.period_s:  # between decisions: held
+                return self._v[0].copy()
             due = self._since_s + 1e-9 >= self.cfg.period_s
         else:
             w = self._in(which).astype(bool)

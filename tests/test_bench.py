@@ -6,7 +6,7 @@ import json
 
 import pytest
 
-from bench import campaign, flood, latency, load, loop, memory, physics, plant, recording
+from bench import batch, campaign, flood, latency, load, loop, memory, physics, plant, recording
 from bench.common import RESULTS
 
 
@@ -48,13 +48,22 @@ def test_memory_benchmark_reports_a_slope():
     assert isinstance(data["slope_after_first_minute_mb_per_sim_min"], float)
 
 
-def test_campaign_benchmark_compares_all_workers_with_one():
+def test_campaign_benchmark_reports_batched_and_lone_throughput_against_the_physics_floor():
     res = campaign.run(short=True)
     data = _result("campaign")
-    assert data["one_worker"]["workers"] == 1 and data["all_workers"]["workers"] == data["cores"]
-    assert data["speedup_all_over_one"] == pytest.approx(
-        res["all_workers"]["sim_s_per_wall_s"] / res["one_worker"]["sim_s_per_wall_s"], rel=1e-9)
-    assert data["one_worker"]["simulated_s"] == pytest.approx(data["all_workers"]["simulated_s"])  # the same rides
+    assert data["simulated_s"] == pytest.approx(data["simulated_s_alone"])  # the same rides both ways
+    assert sum(data["batches"]) == data["rides"]
+    floor = data["physics_floor"]["sim_s_per_wall_s"]
+    assert data["batched"]["sim_s_per_wall_s"] < floor and data["alone"]["sim_s_per_wall_s"] < floor  # nothing beats the physics alone
+    assert data["batched_over_floor"] == pytest.approx(res["batched"]["sim_s_per_wall_s"] / floor, abs=2e-3)
+
+
+def test_batch_benchmark_reports_the_cost_per_robot_as_the_batch_grows():
+    batch.run(short=True)
+    data = _result("batch")
+    assert [r["n"] for r in data["batches"]] == [1, 4, 16]
+    assert all(r["wall_over_physics"] > 1.0 and r["physics_ms_per_robot_per_sim_s"] > 0 for r in data["batches"])
+    assert data["lone_twin_ms_per_sim_s"] > data["lone_physics_ms_per_sim_s"] > 0
 
 
 def test_flood_benchmark_compares_real_time_under_a_1000_per_second_flood_with_rest():

@@ -25,6 +25,7 @@ What is not robot-level lives beside the interface, for simulated backends only:
 from __future__ import annotations
 
 import math
+import time
 import typing
 
 import mujoco
@@ -140,6 +141,7 @@ class MujocoBackend:
         self.rear_wheel_dof = int(m.joint("rear_wheel").dofadr[0])
         self.commanded_joints = LIMB_AND_NECK_JOINTS  # the joint targets a Commands carries
         self.limited = None if actuator_limits is None else LimitedActuators(actuator_limits)
+        self.physics_s = 0.0  # wall time inside mj_step (the physics floor of bench/campaign.py)
         self.reset()
 
     # -- the world (simulated backends only) ------------------------------------------------
@@ -215,7 +217,9 @@ class MujocoBackend:
         if pushing or self._pushed:  # write the force only while it is on, and once to clear it
             d.xfrc_applied[self._torso, :3] = self._push_force if pushing else 0.0
             self._pushed = pushing
+        t0 = time.perf_counter()
         mujoco.mj_step(self.model, d)
+        self.physics_s += time.perf_counter() - t0
 
     def _check_contacts(self) -> None:
         d = self.data

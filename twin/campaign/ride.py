@@ -141,10 +141,12 @@ def run_ride(profile_name: str, seed: int, seconds: float, vary: bool = True, ke
 
 
 def run_rides(rides: list, seconds: float, vary: bool = True, keep_trace: str = "fail", law: str = "paper",
-              actuator_limits: bool = True, control: ControlConfig | None = None, controller: str = "protected") -> list:
+              actuator_limits: bool = True, control: ControlConfig | None = None, controller: str = "protected",
+              stats: dict | None = None) -> list:
     """Ride several rides of one profile as one batch (twin.batch.TwinBatch: one controller over a
     robot axis); rides = [(profile, seed), ...]. Each record is the one run_ride gives it alone, bit
-    for bit (tests/test_campaign_batch.py); a ride that has ended leaves the batch's physics."""
+    for bit (tests/test_campaign_batch.py); a ride that has ended leaves the batch's physics.
+    stats: a dict to receive the wall time the plants spent in mj_step ("physics_s")."""
     from twin.batch import TwinBatch
 
     if law == "front_rear":  # that law runs for one robot (control/controller.py): the rides one by one
@@ -163,6 +165,8 @@ def run_rides(rides: list, seconds: float, vary: bool = True, keep_trace: str = 
             if group[i].done:
                 batch.retire(i)
         live = [i for i in live if not group[i].done]
+    if stats is not None:  # the wall time the plants spent in mj_step (bench/campaign.py's floor)
+        stats["physics_s"] = sum(r.tw.backend.physics_s for r in group)
     return [r.record(keep_trace) for r in group]
 
 
