@@ -189,12 +189,11 @@ def _dot(m_t: np.ndarray, x: np.ndarray) -> np.ndarray:
 
 
 def largest_step(base: np.ndarray, slope: np.ndarray, room: np.ndarray) -> np.ndarray:
-    """The largest kappa in [0, 1] with |base + slope kappa| <= room on every row (base admissible); (..., rows) -> (...)."""
-    up, down = slope > 1e-12, slope < -1e-12
-    safe = np.where(up | down, slope, 1.0)
-    k_up = np.where(up, (room - base) / safe, np.inf).min(axis=-1)
-    k_down = np.where(down, (-room - base) / safe, np.inf).min(axis=-1)
-    return np.maximum(0.0, np.minimum(1.0, np.minimum(k_up, k_down)))
+    """The largest kappa in [0, 1] with |base + slope kappa| <= room on every row (base admissible); (..., rows) -> (...).
+    A row moving up meets +room, one moving down -room; a row that does not move bounds nothing."""
+    moves = np.abs(slope) > 1e-12
+    kappa = np.where(moves, (np.where(slope > 0.0, room, -room) - base) / np.where(moves, slope, 1.0), np.inf).min(axis=-1)
+    return np.maximum(0.0, np.minimum(1.0, kappa))
 
 
 def excess(base: np.ndarray, room: np.ndarray) -> np.ndarray:
@@ -432,11 +431,11 @@ class Governor:
         step_f = self.cfg.front_steer_rate_rps * dt_s
         target = wanted.copy()
         target[:, 0] = v[:, 0] + np.minimum(np.maximum(wanted[:, 0] - v[:, 0], -step_f), step_f)
-        base = self._pair_rows(i, x0, v, dc, tilt)
+        base = self._pair_rows(i, x0, v, dc, tilt, ref)
         admissible = excess(base, room) <= 0.0
         out = np.flatnonzero(~admissible)  # the robots outside the set (the model's mismatch)
         limited = np.zeros((len(r), len(LIMIT_NAMES)), dtype=bool)
-        for j, name in _REFERENCE_ORDER:
+        for j, _ in _REFERENCE_ORDER:
             move = target[:, j] - v[:, j]
             col = ref[:, j]
             new = v[:, j] + largest_step(base, col * move[:, None], room) * move
@@ -445,8 +444,9 @@ class Governor:
             new = np.where(move != 0.0, new, v[:, j])
             base = base + col * (new - v[:, j])[:, None]
             v[:, j] = new
-            short = (np.abs(new - wanted[:, j]) > LIMITED_TOLERANCE[j]) & ((np.abs(wanted[:, j]) > np.abs(new)) | (new * wanted[:, j] < 0.0))
-            limited[:, LIMIT_NAMES.index(name)] = short
+        # Short of the request (beyond sensor noise) toward it, or on the other side of 0.
+        short = (np.abs(v - wanted) > LIMITED_TOLERANCE) & ((np.abs(wanted) > np.abs(v)) | (v * wanted < 0.0))
+        limited[:, :3] = short[:, [1, 2, 0]]  # in LIMIT_NAMES order: p1yd, lean, steer
         self._v[r] = v
         v_limit = self._speed_limit(i, v_ox, x0, v, dc, tilt, admissible)
         steer = limited[:, LIMIT_NAMES.index("steer")]
@@ -497,10 +497,11 @@ class Governor:
         yaw = self.speeds_mps * (steer - tan_r) / self.l
         return self.speeds_mps[np.argmax(np.abs(yaw), axis=1)]
 
-    def _pair_rows(self, i, x0, v, dc, tilt) -> np.ndarray:
+    def _pair_rows(self, i, x0, v, dc, tilt, ref_t=None) -> np.ndarray:
         """The rows of the two grid speeds around bin i (the model is frozen at a grid speed), scaled by
-        their limits, the road's tilt off the roll rows. (R, rows)."""
-        return (_dot(self.pair_free_t[i], x0) + _dot(self.pair_ref_t[i], v) + self.pair_dist[i] * dc[:, None]
+        their limits, the road's tilt off the roll rows. (R, rows). ref_t: pair_ref_t[i], if gathered."""
+        ref_t = self.pair_ref_t[i] if ref_t is None else ref_t
+        return (_dot(self.pair_free_t[i], x0) + _dot(ref_t, v) + self.pair_dist[i] * dc[:, None]
                 - self.pair_tilt_rows * tilt[:, None])
 
     def _speed_limit(self, i, v_ox, x0, v, dc, tilt, admissible) -> np.ndarray:

@@ -76,8 +76,12 @@ def arbitrate(grip_pull: float, grip_steer: float, remote, rider_present: bool, 
     """The rider's hands, or the wireless controller when riderless and enabled, or nobody (paper Sec. II)."""
     xp = namespace(grip_pull, v_ox_mps, rider_present, remote.enabled)
     use_remote = xp.logical_not(rider_present) & remote.enabled
-    tau = xp.where(use_remote, remote_drive_torque(remote.throttle, v_ox_mps, config),
-                   xp.where(rider_present, rider_drive_torque(grip_pull, v_ox_mps, config), 0.0))
+    # Each source's torque only where some robot uses it (for one robot: the one it uses).
+    tau = 0.0 * v_ox_mps
+    if xp.any(rider_present):
+        tau = xp.where(rider_present, rider_drive_torque(grip_pull, v_ox_mps, config), tau)
+    if xp.any(use_remote):
+        tau = xp.where(use_remote, remote_drive_torque(remote.throttle, v_ox_mps, config), tau)
     wants = xp.where(use_remote, remote.throttle > throttle_start, rider_present & (grip_pull > throttle_start))
     steer = xp.where(use_remote, remote.steer, xp.where(rider_present, grip_steer, 0.0))
     return Demand(use_remote, tau, wants, steer, desired_p1y(rider_present, use_remote, remote.p1yd_m, config))

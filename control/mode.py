@@ -89,53 +89,59 @@ class ModeMachine:
         robot, or an array over the batch; returns the mode."""
         c = self.config
         xp = namespace(self.mode, v_ox_mps, wants_motion)
-        m, d, no = self.mode, self.direction, xp.logical_not
-        fall = (m == FALLEN) | fallen
+        m0, d0, no = self.mode, self.direction, xp.logical_not
+        fall = (m0 == FALLEN) | fallen
+        alive = no(fall)
+        m, d = xp.where(fall, FALLEN, m0), xp.where(fall, NONE, d0)
+        start_wait = m0 * 0 + NO_WAIT
         wait = self._wait(xp, upright, still)
-        # The branches, each on the mode the robot was in.
-        standing, supported = no(fall) & (m == STANDSTILL), no(fall) & (m == SUPPORT)
-        allowed = self.locomotion_law_allowed(v_ox_mps, delta_r_rad)
-        moving = no(fall) & (m == TRANSITION)
-        # Rolling fast enough with the wheel near straight: the locomotion law takes over in
-        # either direction of travel between the modes (its own stop path handles braking).
-        handed = moving & allowed
-        starting = moving & no(allowed) & (d == START)
-        stopping = moving & no(allowed) & (d == STOP)
-        running = no(fall) & (m == LOCOMOTION)
         slow = v_ox_mps < c.locomotion_off_speed_mps
-        # Standstill: support, or a start once nothing waits.
-        asked = standing & no(support_requested) & wants_motion
-        start_wait = xp.where(asked, xp.where(feet_down, FEET, wait), NO_WAIT)
-        go = asked & (start_wait == NO_WAIT)
-        # A start: given up when the throttle is off at a crawl, or (ours) while not yet turned: a lean
-        # or a spin that comes while the wheel still points sideways sends it back to standstill to
-        # wait, as a start from there does; swung on, the wheel crossed delta_r = 0 with no lateral
-        # authority and the locomotion law got the body already thrown. Only past twice the wait's
-        # bounds (`settled`): a start's own motion crosses them for a tick.
-        untuned = (c.start_waits_until_turned & (abs(delta_r_rad) > c.locomotion_on_steer_rad)) & no(settled)
-        abort = starting & ((no(wants_motion) & slow) | untuned)
-        # A stop: going again before it has ended waits as a start from standstill does (ours); a stop
-        # that reaches standstill while its start waits ends there all the same.
-        stop_wait = xp.where(stopping & wants_motion & c.restart_waits, wait, NO_WAIT)
-        start_wait = xp.where(stopping, stop_wait, start_wait)
-        again = stopping & wants_motion & (stop_wait == NO_WAIT)
-        landed = stopping & no(again) & (abs(delta_r_rad) >= HALF_PI - c.standstill_steer_tolerance_rad)
-        # Locomotion: a stop when the drive is off at a crawl; stalled (or rolling backward) with the
-        # throttle on, the steering law has no authority and the transition's torque law takes over
-        # until the robot rolls again. Not upright or still spinning (often: on an outrigger, the
-        # lifted rear wheel read as a stall), it is a stop (ours): the start waits as from standstill.
-        braked = running & no(wants_motion) & slow
-        stalled = running & no(braked) & (v_ox_mps < c.locomotion_stall_speed_mps)
-        ready = (not c.restart_waits) | (wait == NO_WAIT)
-        m = xp.where(fall, FALLEN, m)
-        m = xp.where(standing & support_requested, SUPPORT, xp.where(go, TRANSITION, m))
-        m = xp.where(supported & no(support_requested), STANDSTILL, m)
-        m = xp.where(handed, LOCOMOTION, xp.where(landed, STANDSTILL, m))
-        m = xp.where(braked | stalled, TRANSITION, m)
-        d = xp.where(fall | handed | landed, NONE, d)
-        d = xp.where(go | again, START, xp.where(abort | braked, STOP, d))
-        d = xp.where(stalled, xp.where(ready, START, STOP), d)
-        self.standstill_sign = xp.where(landed, xp.where(delta_r_rad >= 0, 1.0, -1.0), self.standstill_sign)
+        # The branches, each on the mode the robot was in (each only where some robot is in it).
+        standing = alive & (m0 == STANDSTILL)
+        if xp.any(standing):  # support, or a start once nothing waits
+            asked = standing & no(support_requested) & wants_motion
+            start_wait = xp.where(asked, xp.where(feet_down, FEET, wait), start_wait)
+            go = asked & (start_wait == NO_WAIT)
+            m = xp.where(standing & support_requested, SUPPORT, xp.where(go, TRANSITION, m))
+            d = xp.where(go, START, d)
+        supported = alive & (m0 == SUPPORT)
+        if xp.any(supported):
+            m = xp.where(supported & no(support_requested), STANDSTILL, m)
+        moving = alive & (m0 == TRANSITION)
+        if xp.any(moving):
+            allowed = self.locomotion_law_allowed(v_ox_mps, delta_r_rad)
+            # Rolling fast enough with the wheel near straight: the locomotion law takes over in
+            # either direction of travel between the modes (its own stop path handles braking).
+            handed = moving & allowed
+            starting = moving & no(allowed) & (d0 == START)
+            stopping = moving & no(allowed) & (d0 == STOP)
+            # A start: given up when the throttle is off at a crawl, or (ours) while not yet turned: a
+            # lean or a spin that comes while the wheel still points sideways sends it back to standstill
+            # to wait, as a start from there does; swung on, the wheel crossed delta_r = 0 with no lateral
+            # authority and the locomotion law got the body already thrown. Only past twice the wait's
+            # bounds (`settled`): a start's own motion crosses them for a tick.
+            untuned = (c.start_waits_until_turned & (abs(delta_r_rad) > c.locomotion_on_steer_rad)) & no(settled)
+            abort = starting & ((no(wants_motion) & slow) | untuned)
+            # A stop: going again before it has ended waits as a start from standstill does (ours); a
+            # stop that reaches standstill while its start waits ends there all the same.
+            stop_wait = xp.where(stopping & wants_motion & c.restart_waits, wait, NO_WAIT)
+            start_wait = xp.where(stopping, stop_wait, start_wait)
+            again = stopping & wants_motion & (stop_wait == NO_WAIT)
+            landed = stopping & no(again) & (abs(delta_r_rad) >= HALF_PI - c.standstill_steer_tolerance_rad)
+            m = xp.where(handed, LOCOMOTION, xp.where(landed, STANDSTILL, m))
+            d = xp.where(handed | landed, NONE, xp.where(again, START, xp.where(abort, STOP, d)))
+            self.standstill_sign = xp.where(landed, xp.where(delta_r_rad >= 0, 1.0, -1.0), self.standstill_sign)
+        running = alive & (m0 == LOCOMOTION)
+        if xp.any(running):
+            # A stop when the drive is off at a crawl; stalled (or rolling backward) with the throttle
+            # on, the steering law has no authority and the transition's torque law takes over until
+            # the robot rolls again. Not upright or still spinning (often: on an outrigger, the lifted
+            # rear wheel read as a stall), it is a stop (ours): the start waits as from standstill.
+            braked = running & no(wants_motion) & slow
+            stalled = running & no(braked) & (v_ox_mps < c.locomotion_stall_speed_mps)
+            ready = (not c.restart_waits) | (wait == NO_WAIT)
+            m = xp.where(braked | stalled, TRANSITION, m)
+            d = xp.where(braked, STOP, xp.where(stalled, xp.where(ready, START, STOP), d))
         self.mode, self.direction, self.start_wait = m, d, start_wait
         return m
 
