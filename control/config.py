@@ -113,7 +113,7 @@ class TrajectoryConfig:
     # for 45-110 kg riders, an overshoot of 0.074 x the stroke (3-4 cm).
     swing_end_speed_fraction: float = 0.3
     # The limb servos' nominal spec (kp 1500 N m/rad, kv 60 N m s/rad) lags a moving target by
-    # kv/kp = 0.04 s; the toe target is taken this far ahead in phase (controller._limbs).
+    # kv/kp = 0.04 s; the toe target is taken this far ahead in phase (control/limbs.py).
     servo_lead_s: float = 0.04
     swing_height_hind_m: float = 0.12
     # Hind swing rises early (heel-first walkers, paper refs toe_traj1/2): the
