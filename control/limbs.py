@@ -75,7 +75,7 @@ class Limbs:
     def step(self, dt_s: float, v_ox_mps, roll_rad, yaw_rate_rps, support, which=True) -> bool:
         """Advance the limb clock by dt_s; at a limb tick, the new commands for the robots in `which`
         (a batch's others keep theirs). Returns whether it ticked."""
-        c, g, xp = self.config, self.geometry, self.xp
+        c = self.config
         # Limbs at limb_rate_hz on average: the clock carries the remainder, h is the true elapsed time.
         self.clock_s += dt_s
         self.elapsed_s += dt_s

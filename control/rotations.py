@@ -5,7 +5,6 @@ robot axis (arrays out; control/arrays.py)."""
 
 from __future__ import annotations
 
-import math
 
 import numpy as np
 
